@@ -1,0 +1,50 @@
+//! Settled beds, prepared once per preset and seed and reused by every later run.
+//!
+//! A bed depends on everything but the run's cohesion, rotation and duration, so a kc sweep
+//! prepares once. Beds are cached under `recordings/beds/` keyed by a hash of those inputs.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::Context;
+
+use crate::params::Params;
+use crate::prepare::{SettleReport, prepare_bed};
+use crate::simulation::Simulation;
+use crate::snapshot::{Snapshot, fnv1a};
+
+/// Hash of the parameters a bed depends on (kc, Ω and duration excluded).
+pub fn bed_key(params: &Params) -> u64 {
+    let mut p = params.clone();
+    p.material.kc = 0.0;
+    p.drive.omega = 0.0;
+    p.drive.duration = 0.0;
+    p.time.dt_fraction = 1.0;
+    p.name = String::new();
+    let text = toml::to_string(&p).expect("params serialize");
+    fnv1a(text.as_bytes())
+}
+
+/// Default cache file of a preset's bed.
+pub fn default_bed_path(params: &Params) -> PathBuf {
+    PathBuf::from("recordings/beds").join(format!("{}-{:016x}.bed", params.name, bed_key(params)))
+}
+
+/// Where a bed came from.
+pub enum BedOrigin {
+    Loaded(PathBuf),
+    Prepared(SettleReport, PathBuf),
+}
+
+/// Loads the bed at `path` (or the preset's cached bed), preparing and saving it if absent.
+pub fn load_or_prepare(params: &Params, path: Option<&Path>) -> anyhow::Result<(Simulation, BedOrigin)> {
+    let path = path.map(Path::to_path_buf).unwrap_or_else(|| default_bed_path(params));
+    if path.exists() {
+        let snap = Snapshot::load(&path)?;
+        return Ok((snap.into_simulation(), BedOrigin::Loaded(path)));
+    }
+    let (sim, report) = prepare_bed(params);
+    Snapshot::of(&sim)
+        .save(&path)
+        .with_context(|| format!("saving the settled bed to {}", path.display()))?;
+    Ok((sim, BedOrigin::Prepared(report, path)))
+}

@@ -1,0 +1,423 @@
+//! The adhesive elasto-plastic contact law of Luding (Granular Matter 10, 235, 2008),
+//! seed eqs. (1)-(2), with viscous damping and Coulomb sliding friction.
+//!
+//! Pure functions of one contact: no particle arrays, no walls. Particle pairs and
+//! particle-wall contacts (a wall is a particle of infinite radius) both call
+//! [`ContactLaw::evaluate`]. All quantities SI: N/m, m, kg/s, m/s, N.
+
+use glam::DVec3;
+use serde::{Deserialize, Serialize};
+
+/// Material parameters of one contact law, in SI units, after any preset scaling.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ContactLaw {
+    /// Loading (plastic) stiffness k1 [N/m].
+    pub k1: f64,
+    /// Limit unloading stiffness kp [N/m], kp >= k1.
+    pub kp: f64,
+    /// Adhesion ("cohesion") stiffness kc [N/m].
+    pub kc: f64,
+    /// Plasticity depth φf: δmax^p is φf of the effective diameter, scaled by kp/(kp-k1).
+    pub phi_f: f64,
+    /// Normal viscous damping γn [kg/s].
+    pub gamma_n: f64,
+    /// Tangential spring stiffness kt [N/m].
+    pub kt: f64,
+    /// Tangential viscous damping γt [kg/s].
+    pub gamma_t: f64,
+    /// Coulomb friction coefficient μ.
+    pub mu: f64,
+}
+
+/// History of one contact; a new contact starts from `Default` (δmax = 0, ξ = 0).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct ContactState {
+    /// Largest overlap reached so far, capped at δmax^p [m].
+    pub delta_max: f64,
+    /// Tangential spring: accumulated tangential displacement [m], kept in the tangent plane.
+    pub xi: DVec3,
+}
+
+impl ContactState {
+    /// True while the contact carries history worth keeping across a neighbour-list rebuild.
+    pub fn is_active(&self) -> bool {
+        self.delta_max > 0.0 || self.xi != DVec3::ZERO
+    }
+}
+
+/// Kinematics of one contact, seen from particle `i`.
+#[derive(Clone, Copy, Debug)]
+pub struct ContactKinematics {
+    /// Unit normal pointing from the partner to particle `i`.
+    pub normal: DVec3,
+    /// Overlap δ > 0 [m].
+    pub overlap: f64,
+    /// Effective diameter 2·a1·a2/(a1+a2) [m] (2·a for a wall).
+    pub d_eff: f64,
+    /// Distance from the centre of `i` to the contact point [m].
+    pub arm_i: f64,
+    /// Distance from the centre of the partner to the contact point [m] (unused for walls).
+    pub arm_j: f64,
+    /// Velocity of `i`'s surface relative to the partner's at the contact point [m/s].
+    pub relative_velocity: DVec3,
+}
+
+/// Result of one contact evaluation.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ContactForce {
+    /// Total force on `i` [N] (the partner gets minus this).
+    pub force: DVec3,
+    /// Torque on `i` about its centre [N m].
+    pub torque_i: DVec3,
+    /// Torque on the partner about its centre [N m].
+    pub torque_j: DVec3,
+    /// Signed normal force including damping [N]; positive is repulsive.
+    pub normal_force: f64,
+}
+
+impl ContactLaw {
+    /// δmax^p = kp/(kp-k1)·φf·d_eff, the overlap at which the limit branch starts (eq. 2).
+    /// Infinite for kp = k1 (no plasticity).
+    pub fn delta_star(&self, d_eff: f64) -> f64 {
+        if self.kp > self.k1 {
+            self.kp / (self.kp - self.k1) * self.phi_f * d_eff
+        } else {
+            f64::INFINITY
+        }
+    }
+
+    /// Unloading stiffness k2(δmax), eq. (2): linear from k1 to kp, then kp.
+    pub fn k2(&self, delta_max: f64, delta_star: f64) -> f64 {
+        if delta_max >= delta_star {
+            self.kp
+        } else {
+            self.k1 + (self.kp - self.k1) * delta_max / delta_star
+        }
+    }
+
+    /// Pull-off force magnitude after loading to `delta_max`, eq. (1):
+    /// f_m = kc·(k2-k1)/(k2+kc)·δmax.
+    pub fn pull_off_force(&self, delta_max: f64, delta_star: f64) -> f64 {
+        let dm = delta_max.min(delta_star);
+        let k2 = self.k2(dm, delta_star);
+        if k2 + self.kc == 0.0 {
+            return 0.0;
+        }
+        self.kc * (k2 - self.k1) / (k2 + self.kc) * dm
+    }
+
+    /// Largest attractive force the law allows, at δmax = δmax^p (numerator of eq. 4).
+    pub fn max_pull_off_force(&self, d_eff: f64) -> f64 {
+        let ds = self.delta_star(d_eff);
+        if ds.is_finite() {
+            self.pull_off_force(ds, ds)
+        } else {
+            0.0
+        }
+    }
+
+    /// Hysteretic normal force without damping (positive = repulsive), updating δmax.
+    ///
+    /// Loading on k1, unloading/reloading on k2(δmax) through δ0 = (1-k1/k2)·δmax,
+    /// the adhesive limit −kc·δ, and the reversible limit branch once δmax = δmax^p.
+    /// Hitting the adhesive limit lowers δmax so that reloading starts on a new branch
+    /// through the current point (MercuryDPM's `LinearPlasticViscoelastic`).
+    pub fn hysteretic_force(&self, overlap: f64, delta_star: f64, delta_max: &mut f64) -> f64 {
+        if overlap > *delta_max {
+            *delta_max = overlap.min(delta_star);
+        }
+        let k2 = self.k2(*delta_max, delta_star);
+        let delta0 = (k2 - self.k1) / k2 * *delta_max;
+        let force = k2 * (overlap - delta0);
+        let adhesive_limit = -self.kc * overlap;
+        if force < adhesive_limit {
+            // k2 > k1 here: with k2 = k1 the force k1·δ is never below −kc·δ.
+            *delta_max = (k2 + self.kc) / (k2 - self.k1) * overlap;
+            adhesive_limit
+        } else {
+            force
+        }
+    }
+
+    /// Elastic energy stored on the current branch, ½·k2·(δ-δ0)² [J] (repulsive part
+    /// plus the adhesive branch, used only to judge when a bed has settled).
+    pub fn elastic_energy(&self, overlap: f64, delta_star: f64, delta_max: f64) -> f64 {
+        let k2 = self.k2(delta_max, delta_star);
+        let delta0 = (k2 - self.k1) / k2 * delta_max;
+        let s = overlap - delta0;
+        0.5 * k2 * s * s
+    }
+
+    /// Evaluates one contact over a time step `dt` [s], updating its history.
+    ///
+    /// The Coulomb limit uses the adhesion-shifted normal force μ·(f_hys + kc·δ), as Luding
+    /// (2008) proposes: a contact held together by adhesion still resists sliding, and the
+    /// limit is never negative (f_hys >= −kc·δ). Damping is left out of the limit so that
+    /// friction does not flicker with the normal velocity.
+    pub fn evaluate(
+        &self,
+        k: &ContactKinematics,
+        state: &mut ContactState,
+        dt: f64,
+    ) -> ContactForce {
+        let n = k.normal;
+        let delta_star = self.delta_star(k.d_eff);
+        let f_hys = self.hysteretic_force(k.overlap, delta_star, &mut state.delta_max);
+        let v_n = k.relative_velocity.dot(n);
+        let f_n = f_hys - self.gamma_n * v_n;
+
+        // Tangential spring: rotate into the current tangent plane (keeping its length),
+        // then integrate the tangential slip.
+        let v_t = k.relative_velocity - v_n * n;
+        let mut xi = state.xi;
+        if xi != DVec3::ZERO {
+            let len = xi.length();
+            xi -= xi.dot(n) * n;
+            let new_len = xi.length();
+            if new_len > 0.0 {
+                xi *= len / new_len;
+            }
+        }
+        xi += v_t * dt;
+        let mut f_t = -self.kt * xi - self.gamma_t * v_t;
+        let limit = self.mu * (f_hys + self.kc * k.overlap).max(0.0);
+        let f_t_len = f_t.length();
+        if f_t_len > limit {
+            f_t *= if f_t_len > 0.0 { limit / f_t_len } else { 0.0 };
+            xi = if self.kt > 0.0 {
+                -(f_t + self.gamma_t * v_t) / self.kt
+            } else {
+                DVec3::ZERO
+            };
+        }
+        state.xi = xi;
+
+        let n_cross_ft = n.cross(f_t);
+        ContactForce {
+            force: f_n * n + f_t,
+            torque_i: -k.arm_i * n_cross_ft,
+            torque_j: -k.arm_j * n_cross_ft,
+            normal_force: f_n,
+        }
+    }
+}
+
+/// Contact duration of a linear spring-dashpot of stiffness `k` [N/m], damping `gamma`
+/// [kg/s] and reduced mass `m_red` [kg]: t_c = π / sqrt(k/m − (γ/2m)²).
+pub fn contact_duration(k: f64, gamma: f64, m_red: f64) -> f64 {
+    let w0sq = k / m_red;
+    let eta = gamma / (2.0 * m_red);
+    std::f64::consts::PI / (w0sq - eta * eta).sqrt()
+}
+
+/// Restitution coefficient of the same linear spring-dashpot: e = exp(−η·t_c).
+pub fn restitution(k: f64, gamma: f64, m_red: f64) -> f64 {
+    (-gamma / (2.0 * m_red) * contact_duration(k, gamma, m_red)).exp()
+}
+
+/// Force along a path of overlap turning points (in units of δmax^p), `samples` points per
+/// leg, for a contact of two equal particles of radius `radius`: the seed's Fig. 1.
+/// Returns (δ [m], f [N]) pairs. Negative overlaps mean separation (zero force, history reset).
+pub fn force_overlap_curve(
+    law: &ContactLaw,
+    radius: f64,
+    turning_points: &[f64],
+    samples: usize,
+) -> Vec<(f64, f64)> {
+    let d_eff = radius; // 2·a·a/(a+a)
+    let ds = law.delta_star(d_eff);
+    let scale = if ds.is_finite() { ds } else { law.phi_f * d_eff };
+    let mut state = ContactState::default();
+    let mut out = Vec::new();
+    let mut push = |x: f64, out: &mut Vec<(f64, f64)>| {
+        let delta = x * scale;
+        let f = if delta > 0.0 {
+            law.hysteretic_force(delta, ds, &mut state.delta_max)
+        } else {
+            state = ContactState::default();
+            0.0
+        };
+        out.push((delta, f));
+    };
+    if let Some(&first) = turning_points.first() {
+        push(first, &mut out);
+    }
+    for leg in turning_points.windows(2) {
+        for s in 1..=samples {
+            let x = leg[0] + (leg[1] - leg[0]) * s as f64 / samples as f64;
+            push(x, &mut out);
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn paper(kc: f64) -> ContactLaw {
+        ContactLaw {
+            k1: 100.0,
+            kp: 500.0,
+            kc,
+            phi_f: 0.05,
+            gamma_n: 0.0,
+            kt: 0.0,
+            gamma_t: 0.0,
+            mu: 0.0,
+        }
+    }
+
+    const D: f64 = 1.1e-3;
+
+    #[test]
+    fn loading_follows_k1() {
+        let law = paper(50.0);
+        let ds = law.delta_star(D);
+        let mut dm = 0.0;
+        for i in 1..=10 {
+            let d = ds * i as f64 / 10.0;
+            let f = law.hysteretic_force(d, ds, &mut dm);
+            assert!((f - 100.0 * d).abs() < 1e-12, "f = {f}, k1 δ = {}", 100.0 * d);
+            assert_eq!(dm, d);
+        }
+    }
+
+    #[test]
+    fn unloading_follows_k2_and_vanishes_at_delta0() {
+        let law = paper(50.0);
+        let ds = law.delta_star(D);
+        let dmax = 0.6 * ds;
+        let mut dm = 0.0;
+        law.hysteretic_force(dmax, ds, &mut dm);
+        let k2 = 100.0 + 400.0 * 0.6;
+        let delta0 = (1.0 - 100.0 / k2) * dmax;
+        for frac in [0.95, 0.8, 0.7] {
+            let d = frac * dmax;
+            let f = law.hysteretic_force(d, ds, &mut dm);
+            assert!((f - k2 * (d - delta0)).abs() < 1e-12);
+        }
+        let f0 = law.hysteretic_force(delta0, ds, &mut dm);
+        assert!(f0.abs() < 1e-15, "force at δ0 = {f0}");
+    }
+
+    #[test]
+    fn pull_off_force_matches_eq1() {
+        for kc in [5.0, 50.0, 200.0] {
+            let law = paper(kc);
+            let ds = law.delta_star(D);
+            let dmax = 0.8 * ds;
+            let mut dm = 0.0;
+            law.hysteretic_force(dmax, ds, &mut dm);
+            // Unload in fine steps; the most negative force is the pull-off force.
+            let mut fmin = 0.0f64;
+            let n = 200_000;
+            for i in (1..n).rev() {
+                let d = dmax * i as f64 / n as f64;
+                fmin = fmin.min(law.hysteretic_force(d, ds, &mut dm));
+            }
+            let k2 = law.k2(dmax, ds);
+            let expected = kc * (k2 - 100.0) / (k2 + kc) * dmax;
+            assert!(
+                (-fmin - expected).abs() < 1e-4 * expected,
+                "kc {kc}: {fmin} vs {expected}"
+            );
+            assert!((law.pull_off_force(dmax, ds) - expected).abs() < 1e-15);
+        }
+    }
+
+    #[test]
+    fn reloading_returns_on_k2_then_k1() {
+        let law = paper(50.0);
+        let ds = law.delta_star(D);
+        let dmax = 0.5 * ds;
+        let mut dm = 0.0;
+        law.hysteretic_force(dmax, ds, &mut dm);
+        let k2 = law.k2(dmax, ds);
+        let delta0 = (1.0 - 100.0 / k2) * dmax;
+        law.hysteretic_force(0.9 * dmax, ds, &mut dm);
+        // Reload: back on the same k2 branch up to δmax ...
+        let f = law.hysteretic_force(0.95 * dmax, ds, &mut dm);
+        assert!((f - k2 * (0.95 * dmax - delta0)).abs() < 1e-12);
+        let f = law.hysteretic_force(dmax, ds, &mut dm);
+        assert!((f - 100.0 * dmax).abs() < 1e-12);
+        // ... and beyond it on k1 again (virgin loading).
+        let f = law.hysteretic_force(0.7 * ds, ds, &mut dm);
+        assert!((f - 100.0 * 0.7 * ds).abs() < 1e-12);
+    }
+
+    #[test]
+    fn limit_branch_is_reversible_with_kp() {
+        let law = paper(50.0);
+        let ds = law.delta_star(D);
+        let mut dm = 0.0;
+        let f1 = law.hysteretic_force(1.5 * ds, ds, &mut dm);
+        assert_eq!(dm, ds);
+        // f = kp (δ − δ0) with δ0 = (1 − k1/kp) δ*; continuous with k1·δ* at δ*.
+        let delta0 = (1.0 - 100.0 / 500.0) * ds;
+        assert!((f1 - 500.0 * (1.5 * ds - delta0)).abs() < 1e-12);
+        let f2 = law.hysteretic_force(1.2 * ds, ds, &mut dm);
+        let f3 = law.hysteretic_force(1.5 * ds, ds, &mut dm);
+        assert!((f2 - 500.0 * (1.2 * ds - delta0)).abs() < 1e-12);
+        assert_eq!(f1, f3);
+        let f4 = law.hysteretic_force(ds, ds, &mut dm);
+        assert!((f4 - 100.0 * ds).abs() < 1e-12);
+    }
+
+    #[test]
+    fn no_attraction_without_cohesion() {
+        let law = paper(0.0);
+        let curve = force_overlap_curve(&law, D, &[0.0, 1.2, 0.1, 0.9, 0.0, 0.5, 0.0], 400);
+        assert!(curve.iter().all(|&(_, f)| f >= 0.0));
+    }
+
+    #[test]
+    fn force_is_continuous_along_any_path() {
+        // |Δf| <= (kp + kc)·|Δδ| between neighbouring samples: no jumps on any branch switch.
+        for kc in [0.0, 33.0, 200.0] {
+            let law = paper(kc);
+            let path = [0.0, 0.7, 0.2, 1.3, 0.05, 0.9, -0.1, 0.6, 0.3, 0.8];
+            let curve = force_overlap_curve(&law, D, &path, 2000);
+            for w in curve.windows(2) {
+                let (d0, f0) = w[0];
+                let (d1, f1) = w[1];
+                if d0 <= 0.0 || d1 <= 0.0 {
+                    continue;
+                }
+                let bound = (500.0 + kc) * (d1 - d0).abs() * (1.0 + 1e-9) + 1e-15;
+                assert!((f1 - f0).abs() <= bound, "kc {kc}: jump {} at δ={d0}", f1 - f0);
+            }
+        }
+    }
+
+    #[test]
+    fn coulomb_limit_uses_adhesion_shifted_force() {
+        let law = ContactLaw {
+            mu: 0.5,
+            kt: 1000.0,
+            ..paper(50.0)
+        };
+        let ds = law.delta_star(D);
+        let mut state = ContactState {
+            delta_max: 0.5 * ds,
+            xi: DVec3::ZERO,
+        };
+        let kin = ContactKinematics {
+            normal: DVec3::Z,
+            overlap: 0.3 * ds,
+            d_eff: D,
+            arm_i: D,
+            arm_j: D,
+            relative_velocity: DVec3::new(10.0, 0.0, 0.0),
+        };
+        let out = law.evaluate(&kin, &mut state, 1e-3);
+        let mut dm = 0.5 * ds;
+        let f_hys = law.hysteretic_force(0.3 * ds, ds, &mut dm);
+        let limit = 0.5 * (f_hys + 50.0 * 0.3 * ds);
+        let ft = out.force - out.normal_force * DVec3::Z;
+        assert!((ft.length() - limit).abs() < 1e-12);
+        assert!(ft.x < 0.0, "friction opposes sliding");
+        // Spring reset to match the limit: kt·|ξ| = limit.
+        assert!((law.kt * state.xi.length() - limit).abs() < 1e-12);
+    }
+}

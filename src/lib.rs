@@ -1,0 +1,18 @@
+//! shearband: discrete element simulation of a cohesive split-bottom ring shear cell
+//! (Singh, Magnanimo, Saitoh, Luding, Phys. Rev. E 90, 022202, 2014).
+//!
+//! Modules follow the pipeline: parameters → geometry → contact law → neighbour search →
+//! forces → integrator → simulation → preparation and saved states → bench.
+
+pub mod bed;
+pub mod bench;
+pub mod contact;
+pub mod forces;
+pub mod geometry;
+pub mod integrator;
+pub mod neighbor;
+pub mod params;
+pub mod particles;
+pub mod prepare;
+pub mod simulation;
+pub mod snapshot;

@@ -1,0 +1,309 @@
+//! Command-line interface of shearband.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::Instant;
+
+use anyhow::{Context, bail};
+use clap::{Parser, Subcommand};
+
+use shearband::bed::{BedOrigin, load_or_prepare};
+use shearband::contact::force_overlap_curve;
+use shearband::params::Params;
+use shearband::prepare::start_shear;
+use shearband::snapshot::Snapshot;
+
+#[derive(Parser)]
+#[command(name = "shearband", version, about = "Cohesive split-bottom ring shear cell (DEM)")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(clap::Args, Clone)]
+struct RunArgs {
+    /// Preset name (a file in presets/) or path to a TOML preset.
+    #[arg(long, default_value = "teaching")]
+    preset: String,
+    /// Adhesion stiffness kc [N/m, paper units]; overrides the preset.
+    #[arg(long)]
+    kc: Option<f64>,
+    /// Rotation rate Ω [revolutions/s]; overrides the preset.
+    #[arg(long)]
+    omega: Option<f64>,
+    /// Sheared simulated time [s]; overrides the preset.
+    #[arg(long)]
+    duration: Option<f64>,
+    /// Settled bed to start from (prepared and cached under recordings/beds/ if absent).
+    #[arg(long)]
+    bed: Option<PathBuf>,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run a preset: prepare (or load) the settled bed, then shear it.
+    Run {
+        #[command(flatten)]
+        args: RunArgs,
+        /// Output path of the final state (default recordings/<preset>-kc<kc>.state).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+    /// Prepare and save the settled bed of a preset.
+    Prepare {
+        #[arg(long, default_value = "teaching")]
+        preset: String,
+        /// Output path (default: the preset's cache file under recordings/beds/).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+    /// Print the force-overlap curve of one contact as CSV (the seed's Fig. 1).
+    Contact {
+        #[arg(long, default_value_t = 100.0)]
+        k1: f64,
+        #[arg(long, default_value_t = 500.0)]
+        kp: f64,
+        #[arg(long, default_value_t = 50.0)]
+        kc: f64,
+        #[arg(long = "phi-f", default_value_t = 0.05)]
+        phi_f: f64,
+        /// Radius of both particles [m].
+        #[arg(long, default_value_t = 1.1e-3)]
+        radius: f64,
+        /// Overlap turning points in units of δmax^p, comma separated.
+        #[arg(long, default_value = "0,1,0.3,0.8,-0.1", allow_hyphen_values = true)]
+        path: String,
+        /// Samples per leg.
+        #[arg(long, default_value_t = 200)]
+        samples: usize,
+    },
+    /// Time the force + integration loop on a settled bed (particle-steps per second).
+    Bench {
+        #[arg(long, default_value = "standard")]
+        preset: String,
+        /// Adhesion stiffness for the benchmark [N/m].
+        #[arg(long, default_value_t = 50.0)]
+        kc: f64,
+        /// Timed steps per thread count.
+        #[arg(long, default_value_t = 2000)]
+        steps: u64,
+        /// Thread counts to time, comma separated.
+        #[arg(long, default_value = "1,2")]
+        threads: String,
+    },
+    /// Validate a preset and print what it derives.
+    Check {
+        #[arg(default_value = "teaching")]
+        preset: String,
+    },
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match dispatch(cli.command) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            let bad_input = e.chain().any(|c| {
+                c.downcast_ref::<shearband::params::PresetError>().is_some()
+                    || c.downcast_ref::<shearband::params::InvalidField>().is_some()
+                    || c.downcast_ref::<shearband::snapshot::SnapshotError>().is_some()
+            });
+            ExitCode::from(if bad_input { 2 } else { 1 })
+        }
+    }
+}
+
+fn load_params(args: &RunArgs) -> anyhow::Result<Params> {
+    let mut params = Params::load(&args.preset)?;
+    if let Some(kc) = args.kc {
+        params.material.kc = kc;
+    }
+    if let Some(omega) = args.omega {
+        params.drive.omega = omega;
+    }
+    if let Some(duration) = args.duration {
+        params.drive.duration = duration;
+    }
+    params.validate()?;
+    Ok(params)
+}
+
+fn dispatch(command: Command) -> anyhow::Result<()> {
+    match command {
+        Command::Run { args, out } => run(&args, out),
+        Command::Prepare { preset, out } => {
+            let params = Params::load(&preset)?;
+            let t0 = Instant::now();
+            let (sim, report) = shearband::prepare::prepare_bed(&params);
+            let path = out.unwrap_or_else(|| shearband::bed::default_bed_path(&params));
+            Snapshot::of(&sim).save(&path)?;
+            eprintln!(
+                "prepared {} particles ({} glued fixed, {} glued turning) in {:.1} s wall: \
+                 settled {:.3} s simulated, KE/E_el = {:.2e}{}, bed height {:.4} m -> {}",
+                sim.particles.len(),
+                report.glued_fixed,
+                report.glued_turning,
+                t0.elapsed().as_secs_f64(),
+                report.time,
+                report.ke_ratio,
+                if report.converged { "" } else { " (NOT converged)" },
+                report.bed_height,
+                path.display()
+            );
+            Ok(())
+        }
+        Command::Contact {
+            k1,
+            kp,
+            kc,
+            phi_f,
+            radius,
+            path,
+            samples,
+        } => {
+            let points: Vec<f64> = path
+                .split(',')
+                .map(|s| s.trim().parse::<f64>())
+                .collect::<Result<_, _>>()
+                .with_context(|| format!("--path {path:?}: expected comma-separated numbers"))?;
+            if points.len() < 2 {
+                bail!("--path needs at least two turning points");
+            }
+            if !(k1 > 0.0 && kp >= k1 && kc >= 0.0 && phi_f > 0.0 && phi_f <= 1.0 && radius > 0.0)
+            {
+                bail!(
+                    "need k1 > 0, kp >= k1, kc >= 0, 0 < phi-f <= 1, radius > 0 \
+                     (got k1={k1}, kp={kp}, kc={kc}, phi-f={phi_f}, radius={radius})"
+                );
+            }
+            let law = shearband::contact::ContactLaw {
+                k1,
+                kp,
+                kc,
+                phi_f,
+                gamma_n: 0.0,
+                kt: 0.0,
+                gamma_t: 0.0,
+                mu: 0.0,
+            };
+            println!("delta_m,force_n");
+            for (d, f) in force_overlap_curve(&law, radius, &points, samples) {
+                println!("{d:.9e},{f:.9e}");
+            }
+            Ok(())
+        }
+        Command::Bench {
+            preset,
+            kc,
+            steps,
+            threads,
+        } => {
+            let mut params = Params::load(&preset)?;
+            params.material.kc = kc;
+            params.validate()?;
+            let (bed, _) = load_or_prepare(&params, None)?;
+            println!(
+                "bench: preset {}, {} particles, kc = {kc} N/m, dt = {:.3e} s, {steps} steps",
+                params.name,
+                bed.particles.len(),
+                params.derived().dt
+            );
+            for t in threads.split(',') {
+                let t: usize = t.trim().parse().context("--threads")?;
+                let r = shearband::bench::run(&bed, &params, t, steps / 10, steps);
+                println!(
+                    "threads {}: {:.3e} particle-steps/s ({} particles x {} steps in {:.2} s, \
+                     {:.2} contacts/particle, {} rebuilds)",
+                    r.threads,
+                    r.particle_steps_per_second(),
+                    r.particles,
+                    r.steps,
+                    r.seconds,
+                    r.contacts_per_particle,
+                    r.rebuilds
+                );
+            }
+            Ok(())
+        }
+        Command::Check { preset } => {
+            let params = Params::load(&preset)?;
+            let d = params.derived();
+            println!("preset {} is valid", params.name);
+            println!("particles (estimated): {}", d.particle_count);
+            println!(
+                "radii: a0 = {:.3e} m, a_min = {:.3e} m, a_max = {:.3e} m",
+                d.mean_radius, d.min_radius, d.max_radius
+            );
+            println!(
+                "contact law (scaled): k1 = {} N/m, kp = {} N/m, kc = {} N/m",
+                d.law.k1, d.law.kp, d.law.kc
+            );
+            println!(
+                "time step: dt = {:.3e} s = t_c/{}, t_c = {:.3e} s, stability limit {:.3e} s = t_c/{:.2}",
+                d.dt,
+                params.time.dt_fraction,
+                d.contact_duration,
+                d.dt_limit,
+                d.contact_duration / d.dt_limit
+            );
+            let steps = (params.drive.duration / d.dt).ceil();
+            println!(
+                "cost: {:.3e} steps, {:.3e} particle-steps for {} s",
+                steps,
+                steps * d.particle_count as f64,
+                params.drive.duration
+            );
+            Ok(())
+        }
+    }
+}
+
+fn run(args: &RunArgs, out: Option<PathBuf>) -> anyhow::Result<()> {
+    let params = load_params(args)?;
+    let d = params.derived();
+    let t0 = Instant::now();
+    let (mut sim, origin) = load_or_prepare(&params, args.bed.as_deref())?;
+    match &origin {
+        BedOrigin::Loaded(p) => eprintln!("loaded settled bed {}", p.display()),
+        BedOrigin::Prepared(r, p) => eprintln!(
+            "prepared bed: {} particles, settled {:.3} s simulated (KE/E_el {:.1e}), {} + {} glued, saved to {}",
+            sim.particles.len(),
+            r.time,
+            r.ke_ratio,
+            r.glued_fixed,
+            r.glued_turning,
+            p.display()
+        ),
+    }
+    start_shear(&mut sim, &params);
+    let steps = (params.drive.duration / d.dt).ceil() as u64;
+    let t1 = Instant::now();
+    let report_every = (steps / 20).max(1);
+    for s in 0..steps {
+        sim.step();
+        if (s + 1) % report_every == 0 {
+            let e = sim.energies();
+            eprintln!(
+                "t = {:.3} s, step {}, KE = {:.3e} J, Z = {:.2}, {:.2e} particle-steps/s",
+                sim.time,
+                sim.steps,
+                e.kinetic,
+                sim.coordination_number(),
+                sim.particles.len() as f64 * (s + 1) as f64 / t1.elapsed().as_secs_f64()
+            );
+        }
+    }
+    let out = out.unwrap_or_else(|| {
+        PathBuf::from(format!("recordings/{}-kc{}.state", params.name, params.material.kc))
+    });
+    Snapshot::of(&sim).save(&out)?;
+    eprintln!(
+        "done: {} steps in {:.1} s wall (total {:.1} s); final state {}",
+        steps,
+        t1.elapsed().as_secs_f64(),
+        t0.elapsed().as_secs_f64(),
+        out.display()
+    );
+    Ok(())
+}

@@ -1,0 +1,342 @@
+//! Neighbour search: a Verlet list with skin, built from a cell list over the particles and
+//! the images of those near the lower periodic plane.
+//!
+//! Every candidate pair is stored once, canonically as (i, j, k) with i < j, meaning
+//! particle i against the image R(k·Θ)·x_j. Contact history lives beside the pair and is
+//! carried over, re-keyed and rotated, when the list is rebuilt and particles wrap.
+
+use glam::DVec3;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use crate::contact::ContactState;
+use crate::geometry::Cell;
+use crate::particles::{Kind, Particles};
+
+/// Particle `i` against the image R(image·Θ)·x_j of particle `j`, with i < j.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
+pub struct Pair {
+    pub i: u32,
+    pub j: u32,
+    pub image: i8,
+}
+
+impl Pair {
+    /// Canonical form of "particle a against R(k·Θ)·x_b".
+    pub fn canonical(a: u32, b: u32, k: i8) -> Self {
+        if a < b {
+            Pair {
+                i: a,
+                j: b,
+                image: k,
+            }
+        } else {
+            Pair {
+                i: b,
+                j: a,
+                image: -k,
+            }
+        }
+    }
+}
+
+/// Candidate pairs within reach (a_i + a_j + skin), their contact history, and the
+/// reverse index used to gather pair forces per particle without write conflicts.
+#[derive(Clone, Debug, Default)]
+pub struct NeighborList {
+    /// Sorted by (i, j, image).
+    pub pairs: Vec<Pair>,
+    /// History of each pair, parallel to `pairs`.
+    pub states: Vec<ContactState>,
+    /// Pairs with first particle p are `pairs[first_start[p]..first_start[p+1]]`.
+    pub first_start: Vec<u32>,
+    /// Indices of pairs whose second particle is p: `by_second[second_start[p]..second_start[p+1]]`.
+    pub by_second: Vec<u32>,
+    pub second_start: Vec<u32>,
+    /// Positions at the last build; a rebuild is due once any particle moved skin/2.
+    pub reference: Vec<DVec3>,
+    /// Skin [m].
+    pub skin: f64,
+}
+
+impl NeighborList {
+    /// True once some particle moved more than half the skin since the last build.
+    pub fn needs_rebuild(&self, pos: &[DVec3]) -> bool {
+        if self.reference.len() != pos.len() {
+            return true;
+        }
+        let limit = 0.25 * self.skin * self.skin;
+        pos.par_iter()
+            .zip(self.reference.par_iter())
+            .any(|(p, r)| (*p - *r).length_squared() > limit)
+    }
+
+    /// Builds the list for the current positions, carrying over the history of `old`.
+    ///
+    /// `shifts[p]` is the image shift by which particle p was wrapped since `old` was
+    /// built (x_new = R(shift·Θ)·x_old); pass zeros if nothing wrapped.
+    pub fn build(
+        particles: &Particles,
+        cell: &Cell,
+        skin: f64,
+        old: Option<&NeighborList>,
+        shifts: &[i8],
+    ) -> Self {
+        let mut pairs = candidate_pairs(particles, cell, skin);
+        pairs.par_sort_unstable();
+        let n = particles.len();
+        let mut states = vec![ContactState::default(); pairs.len()];
+        if let Some(old) = old {
+            carry_history(old, cell, shifts, &pairs, &mut states);
+        }
+        let mut first_start = vec![0u32; n + 1];
+        let mut second_count = vec![0u32; n + 1];
+        for p in &pairs {
+            first_start[p.i as usize + 1] += 1;
+            second_count[p.j as usize + 1] += 1;
+        }
+        for k in 0..n {
+            first_start[k + 1] += first_start[k];
+            second_count[k + 1] += second_count[k];
+        }
+        let second_start = second_count.clone();
+        let mut fill = second_count;
+        let mut by_second = vec![0u32; pairs.len()];
+        for (idx, p) in pairs.iter().enumerate() {
+            let slot = &mut fill[p.j as usize];
+            by_second[*slot as usize] = idx as u32;
+            *slot += 1;
+        }
+        Self {
+            pairs,
+            states,
+            first_start,
+            by_second,
+            second_start,
+            reference: particles.pos.clone(),
+            skin,
+        }
+    }
+
+    /// Active contacts (pair and history), e.g. for a checkpoint.
+    pub fn active_contacts(&self) -> Vec<(Pair, ContactState)> {
+        self.pairs
+            .iter()
+            .zip(&self.states)
+            .filter(|(_, s)| s.is_active())
+            .map(|(p, s)| (*p, *s))
+            .collect()
+    }
+
+    /// Puts saved history back onto a freshly built list (pairs absent from it are dropped).
+    pub fn restore(&mut self, contacts: &[(Pair, ContactState)]) {
+        for (pair, state) in contacts {
+            if let Ok(idx) = self.pairs.binary_search(pair) {
+                self.states[idx] = *state;
+            }
+        }
+    }
+}
+
+/// Whether a pair can interact at all: two glued particles never do.
+fn interacts(kind: &[Kind], a: usize, b: usize) -> bool {
+    kind[a] == Kind::Mobile || kind[b] == Kind::Mobile
+}
+
+/// All pairs within a_i + a_j + skin, each once, unsorted.
+fn candidate_pairs(particles: &Particles, cell: &Cell, skin: f64) -> Vec<Pair> {
+    let n = particles.len();
+    if n == 0 {
+        return Vec::new();
+    }
+    let pos = &particles.pos;
+    let radius = &particles.radius;
+    let a_max = radius.iter().cloned().fold(0.0, f64::max);
+    let reach = 2.0 * a_max + skin;
+
+    // Points: the particles, then images R(Θ)·x of those within reach of the lower plane.
+    let mut points: Vec<DVec3> = pos.clone();
+    let mut owner: Vec<u32> = (0..n as u32).collect();
+    if cell.is_periodic() {
+        let rot = cell.image(1);
+        for (p, x) in pos.iter().enumerate() {
+            if Cell::distance_to_lower_plane(*x) < reach {
+                points.push(rot.apply(*x));
+                owner.push(p as u32);
+            }
+        }
+    }
+
+    let grid = Grid::new(&points, reach);
+    let mut cell_of: Vec<usize> = points.iter().map(|x| grid.index(*x)).collect();
+    // Counting sort of points by cell.
+    let mut start = vec![0u32; grid.len() + 1];
+    for &c in &cell_of {
+        start[c + 1] += 1;
+    }
+    for c in 0..grid.len() {
+        start[c + 1] += start[c];
+    }
+    let mut fill = start.clone();
+    let mut sorted = vec![0u32; points.len()];
+    for (q, c) in cell_of.iter().enumerate() {
+        sorted[fill[*c] as usize] = q as u32;
+        fill[*c] += 1;
+    }
+    cell_of.truncate(n);
+
+    let kind = &particles.kind;
+    (0..n)
+        .into_par_iter()
+        .flat_map_iter(|p| {
+            let mut found = Vec::new();
+            let xp = pos[p];
+            let (cx, cy, cz) = grid.coords(cell_of[p]);
+            for nz in cz.saturating_sub(1)..=(cz + 1).min(grid.dims[2] - 1) {
+                for ny in cy.saturating_sub(1)..=(cy + 1).min(grid.dims[1] - 1) {
+                    for nx in cx.saturating_sub(1)..=(cx + 1).min(grid.dims[0] - 1) {
+                        let c = grid.flat(nx, ny, nz);
+                        for &q in &sorted[start[c] as usize..start[c + 1] as usize] {
+                            let q = q as usize;
+                            let other = owner[q] as usize;
+                            let image = q >= n;
+                            if other == p || (!image && other < p) {
+                                continue;
+                            }
+                            if !interacts(kind, p, other) {
+                                continue;
+                            }
+                            let cut = radius[p] + radius[other] + skin;
+                            if (points[q] - xp).length_squared() <= cut * cut {
+                                found.push(Pair::canonical(p as u32, other as u32, image as i8));
+                            }
+                        }
+                    }
+                }
+            }
+            found
+        })
+        .collect()
+}
+
+/// Uniform grid of cubic cells of edge `size` over the bounding box of some points.
+struct Grid {
+    origin: DVec3,
+    inv_size: f64,
+    dims: [usize; 3],
+}
+
+impl Grid {
+    fn new(points: &[DVec3], size: f64) -> Self {
+        let mut lo = DVec3::splat(f64::INFINITY);
+        let mut hi = DVec3::splat(f64::NEG_INFINITY);
+        for x in points {
+            lo = lo.min(*x);
+            hi = hi.max(*x);
+        }
+        let extent = hi - lo;
+        let dims = [
+            (extent.x / size) as usize + 1,
+            (extent.y / size) as usize + 1,
+            (extent.z / size) as usize + 1,
+        ];
+        Self {
+            origin: lo,
+            inv_size: 1.0 / size,
+            dims,
+        }
+    }
+
+    fn len(&self) -> usize {
+        self.dims[0] * self.dims[1] * self.dims[2]
+    }
+
+    fn index(&self, x: DVec3) -> usize {
+        let r = (x - self.origin) * self.inv_size;
+        let c = |v: f64, d: usize| (v.max(0.0) as usize).min(d - 1);
+        self.flat(
+            c(r.x, self.dims[0]),
+            c(r.y, self.dims[1]),
+            c(r.z, self.dims[2]),
+        )
+    }
+
+    fn flat(&self, x: usize, y: usize, z: usize) -> usize {
+        (z * self.dims[1] + y) * self.dims[0] + x
+    }
+
+    fn coords(&self, c: usize) -> (usize, usize, usize) {
+        let x = c % self.dims[0];
+        let y = (c / self.dims[0]) % self.dims[1];
+        (x, y, c / (self.dims[0] * self.dims[1]))
+    }
+}
+
+/// Moves the history of `old`'s active contacts onto `pairs` (sorted).
+///
+/// A wrap of particle i by shift u_i turns the contact i–R(kΘ)j into i–R((k+u_i−u_j)Θ)j, and
+/// rotates i's frame (in which the tangential spring is stored) by R(u_i·Θ).
+fn carry_history(
+    old: &NeighborList,
+    cell: &Cell,
+    shifts: &[i8],
+    pairs: &[Pair],
+    states: &mut [ContactState],
+) {
+    let mut moved: Vec<(Pair, ContactState)> = old
+        .pairs
+        .iter()
+        .zip(&old.states)
+        .filter(|(_, s)| s.is_active())
+        .map(|(p, s)| {
+            let (ui, uj) = (shifts[p.i as usize], shifts[p.j as usize]);
+            let key = Pair {
+                i: p.i,
+                j: p.j,
+                image: p.image + ui - uj,
+            };
+            let mut s = *s;
+            if ui != 0 {
+                s.xi = cell.image(ui).apply(s.xi);
+            }
+            (key, s)
+        })
+        .collect();
+    moved.sort_unstable_by_key(|(p, _)| *p);
+    let mut k = 0;
+    for (key, s) in moved {
+        while k < pairs.len() && pairs[k] < key {
+            k += 1;
+        }
+        if k < pairs.len() && pairs[k] == key {
+            states[k] = s;
+        }
+    }
+}
+
+/// All interacting pairs within reach by testing every pair and image: the oracle for tests.
+pub fn brute_force_pairs(particles: &Particles, cell: &Cell, skin: f64) -> Vec<Pair> {
+    let n = particles.len();
+    let images: &[i8] = if cell.is_periodic() { &[-1, 0, 1] } else { &[0] };
+    let mut out = Vec::new();
+    for i in 0..n {
+        for j in i + 1..n {
+            if !interacts(&particles.kind, i, j) {
+                continue;
+            }
+            let cut = particles.radius[i] + particles.radius[j] + skin;
+            for &k in images {
+                let xj = cell.image(k).apply(particles.pos[j]);
+                if (xj - particles.pos[i]).length_squared() <= cut * cut {
+                    out.push(Pair {
+                        i: i as u32,
+                        j: j as u32,
+                        image: k,
+                    });
+                }
+            }
+        }
+    }
+    out.sort_unstable();
+    out
+}

@@ -1,0 +1,441 @@
+//! Run parameters and presets: what a user writes in `presets/*.toml`, its validation,
+//! and the SI quantities derived from it (scaled material, time step and its limit).
+//!
+//! Material values in a preset are the paper's (a0 = 1.1 mm particles). A preset may make
+//! the particles `particle_scale` times larger; the stiffnesses then grow ∝ scale and the
+//! damping ∝ scale², which keeps the Bond number for a given kc (eq. 4), the restitution
+//! coefficient and the overlap relative to the radius. So `kc` always means the paper's kc.
+
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+
+use crate::contact::{ContactLaw, contact_duration};
+
+/// Everything one run needs, as read from a preset (SI units unless the field says).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Params {
+    /// Name used in output file names.
+    pub name: String,
+    /// Seed of the random insertion.
+    pub seed: u64,
+    pub material: Material,
+    pub particles: ParticleSizes,
+    pub cell: CellGeometry,
+    pub drive: Drive,
+    pub time: TimeStepping,
+    pub prepare: Preparation,
+}
+
+/// Contact-law and bulk material parameters, in the paper's units (before scaling).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Material {
+    /// Loading stiffness k1 [N/m].
+    pub k1: f64,
+    /// Limit unloading stiffness kp [N/m].
+    pub kp: f64,
+    /// Adhesion stiffness kc [N/m].
+    pub kc: f64,
+    /// Plasticity depth φf.
+    pub phi_f: f64,
+    /// Coulomb friction μ.
+    pub mu: f64,
+    /// Normal damping γn [kg/s].
+    pub gamma_n: f64,
+    /// Tangential damping γt [kg/s].
+    pub gamma_t: f64,
+    /// Tangential stiffness as a fraction of k1.
+    pub kt_over_k1: f64,
+    /// Particle density ρ [kg/m³].
+    pub density: f64,
+}
+
+/// Uniform ("homogeneous") radius distribution.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ParticleSizes {
+    /// Mean radius a0 of the paper's particles [m].
+    pub mean_radius: f64,
+    /// a_min / a_max.
+    pub radius_ratio: f64,
+    /// Multiplies the radius (stiffness ∝ scale, damping ∝ scale²).
+    pub particle_scale: f64,
+}
+
+/// Split-bottom cell and the simulated wedge of it.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CellGeometry {
+    /// Inner cylinder radius Ri [m].
+    pub inner_radius: f64,
+    /// Split radius Rs [m].
+    pub split_radius: f64,
+    /// Outer cylinder radius Ro [m].
+    pub outer_radius: f64,
+    /// Filling height H [m]; the particle count follows from it.
+    pub fill_height: f64,
+    /// Opening angle of the periodic wedge [degrees]; 360 is the whole ring.
+    pub opening_angle_deg: f64,
+}
+
+/// Driving: rotation of the outer part and gravity.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Drive {
+    /// Rotation rate Ω of the outer cylinder and the bottom at r > Rs [revolutions/s].
+    pub omega: f64,
+    /// Gravitational acceleration g [m/s²].
+    pub gravity: f64,
+    /// Simulated time of the sheared run [s].
+    pub duration: f64,
+}
+
+/// Time step and neighbour list.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TimeStepping {
+    /// dt = t_c / dt_fraction, t_c from kp and the lightest pair.
+    pub dt_fraction: f64,
+    /// Verlet-list skin as a fraction of the smallest radius.
+    pub skin_fraction: f64,
+}
+
+/// Insertion and settling of the bed.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Preparation {
+    /// Volume fraction assumed to turn the filling height into a particle count.
+    pub packing_fraction: f64,
+    /// Settling ends when kinetic energy < this fraction of the elastic energy.
+    pub settle_ke_ratio: f64,
+    /// Settling never runs longer than this [s] of simulated time.
+    pub max_settle_time: f64,
+    /// Background damping rate while settling [1/s].
+    pub settle_damping: f64,
+    /// Time step fraction while settling (a larger step, as the authors' filling did).
+    pub settle_dt_fraction: f64,
+    /// Particles whose surface is within this fraction of their radius of a wall are glued.
+    pub glue_gap: f64,
+}
+
+/// A preset field that is out of range.
+#[derive(Debug, thiserror::Error, PartialEq)]
+#[error("{field} = {value}: {allowed}")]
+pub struct InvalidField {
+    pub field: &'static str,
+    pub value: f64,
+    pub allowed: String,
+}
+
+/// Why a preset could not be used.
+#[derive(Debug, thiserror::Error)]
+pub enum PresetError {
+    #[error("cannot read preset {path}: {source}")]
+    Io {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    #[error("preset {path} is not valid TOML for a shearband preset: {message}")]
+    Parse { path: PathBuf, message: String },
+    #[error("preset {path}: {0}", path = .1.display())]
+    Invalid(InvalidField, PathBuf),
+}
+
+/// The SI quantities a simulation runs with, derived from [`Params`].
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Derived {
+    pub law: ContactLaw,
+    /// Mean radius after scaling [m].
+    pub mean_radius: f64,
+    pub min_radius: f64,
+    pub max_radius: f64,
+    pub density: f64,
+    /// Contact duration of the stiffest spring (kp) and lightest pair [s].
+    pub contact_duration: f64,
+    /// Time step of the sheared run [s].
+    pub dt: f64,
+    /// Largest stable time step (see [`stability_limit`]) [s].
+    pub dt_limit: f64,
+    /// Opening angle [rad].
+    pub opening_angle: f64,
+    /// Rotation rate [rad/s].
+    pub omega_rad: f64,
+    /// Particles needed for the filling height.
+    pub particle_count: usize,
+}
+
+/// Contacts per particle assumed by the stability bound (densest sphere packing).
+pub const MAX_CONTACTS: f64 = 12.0;
+
+/// Largest stable velocity-Verlet step for any contact network of at most
+/// [`MAX_CONTACTS`] contacts per particle.
+///
+/// Gershgorin's bound on the mass-weighted stiffness matrix gives ω_max² <= 2·Z·k_eff/m_min,
+/// with k_eff = kp + 7/2·kt (a tangential spring also turns the sphere: its effective mass is
+/// 2m/7). Verlet is stable for ω_max·dt < 2. Rigorous for the undamped linear branches, all of
+/// which are no stiffer than kp; it is about t_c/6 for the paper's parameters.
+pub fn stability_limit(law: &ContactLaw, min_mass: f64) -> f64 {
+    let k_eff = law.kp.max(law.k1) + 3.5 * law.kt;
+    2.0 / (2.0 * MAX_CONTACTS * k_eff / min_mass).sqrt()
+}
+
+/// Mean of a³ for radii uniform in [a_min, a_max].
+fn mean_cube(a_min: f64, a_max: f64) -> f64 {
+    if a_max > a_min {
+        (a_max.powi(4) - a_min.powi(4)) / (4.0 * (a_max - a_min))
+    } else {
+        a_min.powi(3)
+    }
+}
+
+impl Params {
+    /// Reads a preset by name (a file in `presets/`) or by path.
+    pub fn load(name_or_path: &str) -> Result<Self, PresetError> {
+        let path = resolve_preset(name_or_path);
+        let text = std::fs::read_to_string(&path).map_err(|source| PresetError::Io {
+            path: path.clone(),
+            source,
+        })?;
+        Self::from_toml(&text, &path)
+    }
+
+    /// Parses and validates preset text; `path` only labels errors.
+    pub fn from_toml(text: &str, path: &Path) -> Result<Self, PresetError> {
+        let params: Params = toml::from_str(text).map_err(|e| PresetError::Parse {
+            path: path.to_path_buf(),
+            message: e.to_string(),
+        })?;
+        params
+            .validate()
+            .map_err(|e| PresetError::Invalid(e, path.to_path_buf()))?;
+        Ok(params)
+    }
+
+    /// Checks every field against its physical range; the error names the field.
+    pub fn validate(&self) -> Result<(), InvalidField> {
+        let m = &self.material;
+        let p = &self.particles;
+        let c = &self.cell;
+        let fail = |field, value, allowed: &str| {
+            Err(InvalidField {
+                field,
+                value,
+                allowed: allowed.to_string(),
+            })
+        };
+        let positive: [(&'static str, f64); 10] = [
+            ("material.k1", m.k1),
+            ("material.kp", m.kp),
+            ("material.density", m.density),
+            ("particles.mean_radius", p.mean_radius),
+            ("particles.particle_scale", p.particle_scale),
+            ("cell.inner_radius", c.inner_radius),
+            ("cell.fill_height", c.fill_height),
+            ("time.dt_fraction", self.time.dt_fraction),
+            ("prepare.settle_dt_fraction", self.prepare.settle_dt_fraction),
+            ("prepare.max_settle_time", self.prepare.max_settle_time),
+        ];
+        for (field, v) in positive {
+            if !(v.is_finite() && v > 0.0) {
+                return fail(field, v, "must be a finite number > 0");
+            }
+        }
+        let non_negative: [(&'static str, f64); 10] = [
+            ("material.kc", m.kc),
+            ("material.mu", m.mu),
+            ("material.gamma_n", m.gamma_n),
+            ("material.gamma_t", m.gamma_t),
+            ("material.kt_over_k1", m.kt_over_k1),
+            ("drive.omega", self.drive.omega),
+            ("drive.gravity", self.drive.gravity),
+            ("drive.duration", self.drive.duration),
+            ("time.skin_fraction", self.time.skin_fraction),
+            ("prepare.settle_damping", self.prepare.settle_damping),
+        ];
+        for (field, v) in non_negative {
+            if !(v.is_finite() && v >= 0.0) {
+                return fail(field, v, "must be a finite number >= 0");
+            }
+        }
+        if m.kp < m.k1 {
+            return fail(
+                "material.kp",
+                m.kp,
+                &format!("must be >= material.k1 = {}", m.k1),
+            );
+        }
+        if !(m.phi_f > 0.0 && m.phi_f <= 1.0) {
+            return fail("material.phi_f", m.phi_f, "must be in (0, 1]");
+        }
+        if !(p.radius_ratio > 0.0 && p.radius_ratio <= 1.0) {
+            return fail(
+                "particles.radius_ratio",
+                p.radius_ratio,
+                "a_min/a_max must be in (0, 1]",
+            );
+        }
+        if !(c.split_radius > c.inner_radius && c.split_radius.is_finite()) {
+            return fail(
+                "cell.split_radius",
+                c.split_radius,
+                &format!("must be > inner_radius = {}", c.inner_radius),
+            );
+        }
+        if !(c.outer_radius > c.split_radius && c.outer_radius.is_finite()) {
+            return fail(
+                "cell.outer_radius",
+                c.outer_radius,
+                &format!("must be > split_radius = {}", c.split_radius),
+            );
+        }
+        let angle = c.opening_angle_deg;
+        if !(angle > 0.0 && (angle <= 180.0 || angle == 360.0)) {
+            return fail(
+                "cell.opening_angle_deg",
+                angle,
+                "must be in (0, 180] for a periodic wedge (a wider wedge overlaps its own \
+                 periodic image) or exactly 360 for the whole ring",
+            );
+        }
+        let pf = self.prepare.packing_fraction;
+        if !(pf > 0.0 && pf < 0.75) {
+            return fail(
+                "prepare.packing_fraction",
+                pf,
+                "must be in (0, 0.75) (random packings reach about 0.64)",
+            );
+        }
+        let ke = self.prepare.settle_ke_ratio;
+        if !(ke > 0.0 && ke < 1.0) {
+            return fail("prepare.settle_ke_ratio", ke, "must be in (0, 1)");
+        }
+        let gap = self.prepare.glue_gap;
+        if !(gap.is_finite() && (0.0..=2.0).contains(&gap)) {
+            return fail("prepare.glue_gap", gap, "must be in [0, 2] radii");
+        }
+        let d = self.derived();
+        let a_max = d.max_radius;
+        if c.outer_radius - c.inner_radius < 6.0 * a_max {
+            return fail(
+                "cell.outer_radius",
+                c.outer_radius,
+                &format!(
+                    "the gap Ro - Ri must hold at least 3 of the largest particles (>= {:.4} m)",
+                    c.inner_radius + 6.0 * a_max
+                ),
+            );
+        }
+        let arc = d.opening_angle * (c.inner_radius + d.min_radius);
+        if c.opening_angle_deg < 360.0 && arc < 2.0 * a_max * 1.5 {
+            return fail(
+                "cell.opening_angle_deg",
+                c.opening_angle_deg,
+                &format!(
+                    "the wedge must be wider than 1.5 largest diameters at the inner cylinder \
+                     (>= {:.2} degrees) so that no particle touches its own periodic image",
+                    (3.0 * a_max / (c.inner_radius + d.min_radius)).to_degrees()
+                ),
+            );
+        }
+        if d.dt > d.dt_limit {
+            return fail(
+                "time.dt_fraction",
+                self.time.dt_fraction,
+                &format!(
+                    "dt = t_c/{} = {:.3e} s exceeds the stability limit {:.3e} s = t_c/{:.2}; \
+                     use dt_fraction >= {:.2}",
+                    self.time.dt_fraction,
+                    d.dt,
+                    d.dt_limit,
+                    d.contact_duration / d.dt_limit,
+                    d.contact_duration / d.dt_limit
+                ),
+            );
+        }
+        let settle_dt = d.contact_duration / self.prepare.settle_dt_fraction;
+        if settle_dt > d.dt_limit {
+            return fail(
+                "prepare.settle_dt_fraction",
+                self.prepare.settle_dt_fraction,
+                &format!(
+                    "must be >= {:.2} (stability limit t_c/{:.2})",
+                    d.contact_duration / d.dt_limit,
+                    d.contact_duration / d.dt_limit
+                ),
+            );
+        }
+        Ok(())
+    }
+
+    /// Contact law after particle scaling, in SI units.
+    pub fn law(&self) -> ContactLaw {
+        let m = &self.material;
+        let s = self.particles.particle_scale;
+        ContactLaw {
+            k1: m.k1 * s,
+            kp: m.kp * s,
+            kc: m.kc * s,
+            phi_f: m.phi_f,
+            gamma_n: m.gamma_n * s * s,
+            kt: m.kt_over_k1 * m.k1 * s,
+            gamma_t: m.gamma_t * s * s,
+            mu: m.mu,
+        }
+    }
+
+    /// Derived SI quantities (time step, radii, particle count).
+    pub fn derived(&self) -> Derived {
+        let law = self.law();
+        let s = self.particles.particle_scale;
+        let a0 = self.particles.mean_radius * s;
+        let ratio = self.particles.radius_ratio;
+        // Uniform in [a_min, a_max] with mean a0 and a_min = ratio·a_max.
+        let a_max = 2.0 * a0 / (1.0 + ratio);
+        let a_min = ratio * a_max;
+        let rho = self.material.density;
+        let m_min = rho * 4.0 / 3.0 * std::f64::consts::PI * a_min.powi(3);
+        let t_c = contact_duration(law.kp.max(law.k1), law.gamma_n, 0.5 * m_min);
+        let dt = t_c / self.time.dt_fraction;
+        let opening = self.cell.opening_angle_deg.to_radians();
+        let c = &self.cell;
+        let volume = 0.5
+            * opening
+            * (c.outer_radius.powi(2) - c.inner_radius.powi(2))
+            * c.fill_height;
+        let particle_volume = 4.0 / 3.0 * std::f64::consts::PI * mean_cube(a_min, a_max);
+        let count = (self.prepare.packing_fraction * volume / particle_volume).round() as usize;
+        Derived {
+            law,
+            mean_radius: a0,
+            min_radius: a_min,
+            max_radius: a_max,
+            density: rho,
+            contact_duration: t_c,
+            dt,
+            dt_limit: stability_limit(&law, m_min),
+            opening_angle: opening,
+            omega_rad: 2.0 * std::f64::consts::PI * self.drive.omega,
+            particle_count: count.max(1),
+        }
+    }
+}
+
+/// `teaching` → `presets/teaching.toml`; anything with a slash or `.toml` is a path.
+pub fn resolve_preset(name_or_path: &str) -> PathBuf {
+    if name_or_path.contains('/') || name_or_path.ends_with(".toml") {
+        PathBuf::from(name_or_path)
+    } else {
+        presets_dir().join(format!("{name_or_path}.toml"))
+    }
+}
+
+/// `presets/` of the working directory if there is one, else that of this checkout.
+pub fn presets_dir() -> PathBuf {
+    let local = PathBuf::from("presets");
+    if local.is_dir() {
+        local
+    } else {
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("presets")
+    }
+}

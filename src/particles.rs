@@ -1,0 +1,88 @@
+//! Particle state as a struct of arrays (SI units): the data the hot loop streams through.
+
+use glam::DVec3;
+use serde::{Deserialize, Serialize};
+
+use crate::contact::ContactState;
+use crate::geometry::Wall;
+
+/// How a particle moves.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Kind {
+    /// Free: integrated under contact forces and gravity.
+    Mobile,
+    /// Glued to a wall at rest (inner cylinder, bottom at r < Rs).
+    Fixed,
+    /// Glued to a turning wall (outer cylinder, bottom at r > Rs): rigid rotation with Ω.
+    Turning,
+}
+
+/// All particles, mobile and glued, as parallel arrays indexed by particle.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Particles {
+    /// Centre [m].
+    pub pos: Vec<DVec3>,
+    /// Velocity [m/s].
+    pub vel: Vec<DVec3>,
+    /// Angular velocity [rad/s].
+    pub ang_vel: Vec<DVec3>,
+    /// Force of the last evaluation [N].
+    pub force: Vec<DVec3>,
+    /// Torque of the last evaluation [N m].
+    pub torque: Vec<DVec3>,
+    /// Radius [m].
+    pub radius: Vec<f64>,
+    /// Mass [kg].
+    pub mass: Vec<f64>,
+    pub kind: Vec<Kind>,
+    /// History of the contact with each wall, in [`Wall::ALL`] order.
+    pub wall_contacts: Vec<[ContactState; 3]>,
+}
+
+impl Particles {
+    pub fn len(&self) -> usize {
+        self.pos.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.pos.is_empty()
+    }
+
+    /// Adds a particle at rest.
+    pub fn push(&mut self, pos: DVec3, radius: f64, density: f64) {
+        self.pos.push(pos);
+        self.vel.push(DVec3::ZERO);
+        self.ang_vel.push(DVec3::ZERO);
+        self.force.push(DVec3::ZERO);
+        self.torque.push(DVec3::ZERO);
+        self.radius.push(radius);
+        self.mass
+            .push(density * 4.0 / 3.0 * std::f64::consts::PI * radius.powi(3));
+        self.kind.push(Kind::Mobile);
+        self.wall_contacts.push([ContactState::default(); 3]);
+    }
+
+    /// Moment of inertia of a solid sphere, 2/5·m·a² [kg m²].
+    #[inline]
+    pub fn inertia(&self, i: usize) -> f64 {
+        0.4 * self.mass[i] * self.radius[i] * self.radius[i]
+    }
+
+    pub fn is_mobile(&self, i: usize) -> bool {
+        self.kind[i] == Kind::Mobile
+    }
+
+    /// Number of mobile particles.
+    pub fn mobile_count(&self) -> usize {
+        self.kind.iter().filter(|&&k| k == Kind::Mobile).count()
+    }
+
+    /// Index of `wall` in [`Particles::wall_contacts`].
+    pub fn wall_slot(wall: Wall) -> usize {
+        match wall {
+            Wall::Inner => 0,
+            Wall::Outer => 1,
+            Wall::Bottom => 2,
+        }
+    }
+}

@@ -1,0 +1,224 @@
+//! The simulation state and its one operation, [`Simulation::step`].
+
+use glam::DVec3;
+use rayon::prelude::*;
+
+use crate::contact::ContactLaw;
+use crate::forces::{Environment, PairForce, compute_forces};
+use crate::geometry::{Cell, ZRotation};
+use crate::integrator::{drift, kick};
+use crate::neighbor::NeighborList;
+use crate::particles::{Kind, Particles};
+
+/// Particles, walls, contact law and contact history, advanced by velocity Verlet.
+#[derive(Clone, Debug)]
+pub struct Simulation {
+    pub cell: Cell,
+    pub law: ContactLaw,
+    pub particles: Particles,
+    pub neighbors: NeighborList,
+    /// Last force evaluation of every pair in `neighbors` (same order).
+    pub pair_forces: Vec<PairForce>,
+    pub env: Environment,
+    /// Time step [s].
+    pub dt: f64,
+    /// Simulated time [s].
+    pub time: f64,
+    pub steps: u64,
+    /// Neighbour-list rebuilds so far.
+    pub rebuilds: u64,
+}
+
+/// Scalar summary of the state, summed in a fixed order (deterministic).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Energies {
+    /// Translational + rotational kinetic energy of mobile particles [J].
+    pub kinetic: f64,
+    /// Elastic energy stored in pair and wall contacts [J].
+    pub elastic: f64,
+}
+
+impl Simulation {
+    /// Wraps the particles into the wedge, builds the neighbour list and evaluates the
+    /// initial forces.
+    pub fn new(
+        cell: Cell,
+        law: ContactLaw,
+        particles: Particles,
+        env: Environment,
+        dt: f64,
+        skin: f64,
+    ) -> Self {
+        let neighbors = NeighborList {
+            skin,
+            ..NeighborList::default()
+        };
+        let mut sim = Self {
+            cell,
+            law,
+            particles,
+            neighbors,
+            pair_forces: Vec::new(),
+            env,
+            dt,
+            time: 0.0,
+            steps: 0,
+            rebuilds: 0,
+        };
+        sim.rebuild();
+        sim.evaluate_forces_with(0.0);
+        sim
+    }
+
+    /// One velocity-Verlet step: half kick, drift, (rebuild), forces, half kick.
+    pub fn step(&mut self) {
+        let h = 0.5 * self.dt;
+        kick(&mut self.particles, h);
+        let turn = ZRotation::new(self.env.omega * self.dt);
+        drift(&mut self.particles, self.dt, turn, self.env.omega);
+        if self.neighbors.needs_rebuild(&self.particles.pos) {
+            self.rebuild();
+        }
+        self.evaluate_forces_with(self.dt);
+        kick(&mut self.particles, h);
+        self.time += self.dt;
+        self.steps += 1;
+    }
+
+    /// Advances by `n` steps.
+    pub fn run_steps(&mut self, n: u64) {
+        for _ in 0..n {
+            self.step();
+        }
+    }
+
+    fn evaluate_forces_with(&mut self, dt: f64) {
+        compute_forces(
+            &mut self.particles,
+            &mut self.neighbors,
+            &mut self.pair_forces,
+            &self.cell,
+            &self.law,
+            self.env,
+            dt,
+        );
+    }
+
+    /// Re-evaluates forces at the current state without advancing history (dt = 0 leaves
+    /// the tangential springs unchanged), e.g. after loading a saved state.
+    pub fn refresh_forces(&mut self) {
+        self.evaluate_forces_with(0.0);
+    }
+
+    /// Wraps particles back into the wedge (rotating their vectors) and rebuilds the
+    /// neighbour list, carrying the contact history over.
+    pub fn rebuild(&mut self) {
+        let cell = &self.cell;
+        let shifts: Vec<i8> = self
+            .particles
+            .pos
+            .par_iter()
+            .map(|x| cell.wrap_shift(*x))
+            .collect();
+        let p = &mut self.particles;
+        for (idx, &k) in shifts.iter().enumerate() {
+            if k != 0 {
+                let r = cell.image(k);
+                p.pos[idx] = r.apply(p.pos[idx]);
+                p.vel[idx] = r.apply(p.vel[idx]);
+                p.ang_vel[idx] = r.apply(p.ang_vel[idx]);
+                p.force[idx] = r.apply(p.force[idx]);
+                p.torque[idx] = r.apply(p.torque[idx]);
+                for w in p.wall_contacts[idx].iter_mut() {
+                    w.xi = r.apply(w.xi);
+                }
+            }
+        }
+        let skin = self.neighbors.skin;
+        self.neighbors = NeighborList::build(p, cell, skin, Some(&self.neighbors), &shifts);
+        self.rebuilds += 1;
+    }
+
+    /// Kinetic and elastic energy.
+    pub fn energies(&self) -> Energies {
+        let p = &self.particles;
+        let mut kinetic = 0.0;
+        for i in 0..p.len() {
+            if p.kind[i] == Kind::Mobile {
+                kinetic += 0.5 * p.mass[i] * p.vel[i].length_squared()
+                    + 0.5 * p.inertia(i) * p.ang_vel[i].length_squared();
+            }
+        }
+        let mut elastic = 0.0;
+        for ((pair, state), out) in self
+            .neighbors
+            .pairs
+            .iter()
+            .zip(&self.neighbors.states)
+            .zip(&self.pair_forces)
+        {
+            if out.overlap > 0.0 {
+                let (ai, aj) = (p.radius[pair.i as usize], p.radius[pair.j as usize]);
+                let ds = self.law.delta_star(2.0 * ai * aj / (ai + aj));
+                elastic += self.law.elastic_energy(out.overlap, ds, state.delta_max);
+            }
+        }
+        for i in 0..p.len() {
+            if p.kind[i] != Kind::Mobile {
+                continue;
+            }
+            for (slot, wall) in crate::geometry::Wall::ALL.into_iter().enumerate() {
+                if let Some((overlap, _)) = self.cell.wall_contact(wall, p.pos[i], p.radius[i]) {
+                    let ds = self.law.delta_star(2.0 * p.radius[i]);
+                    let dm = p.wall_contacts[i][slot].delta_max;
+                    elastic += self.law.elastic_energy(overlap, ds, dm);
+                }
+            }
+        }
+        Energies { kinetic, elastic }
+    }
+
+    /// Largest pair or wall overlap relative to the smaller radius involved.
+    pub fn max_relative_overlap(&self) -> f64 {
+        let p = &self.particles;
+        let mut worst = 0.0f64;
+        for (pair, out) in self.neighbors.pairs.iter().zip(&self.pair_forces) {
+            if out.overlap > 0.0 {
+                let a = p.radius[pair.i as usize].min(p.radius[pair.j as usize]);
+                worst = worst.max(out.overlap / a);
+            }
+        }
+        for i in 0..p.len() {
+            if p.kind[i] == Kind::Mobile {
+                for wall in crate::geometry::Wall::ALL {
+                    if let Some((o, _)) = self.cell.wall_contact(wall, p.pos[i], p.radius[i]) {
+                        worst = worst.max(o / p.radius[i]);
+                    }
+                }
+            }
+        }
+        worst
+    }
+
+    /// Mean number of touching pair contacts per mobile particle (walls and glued
+    /// neighbours included on the mobile side).
+    pub fn coordination_number(&self) -> f64 {
+        let p = &self.particles;
+        let mut ends = 0usize;
+        for (pair, out) in self.neighbors.pairs.iter().zip(&self.pair_forces) {
+            if out.overlap > 0.0 {
+                ends += p.is_mobile(pair.i as usize) as usize + p.is_mobile(pair.j as usize) as usize;
+            }
+        }
+        ends as f64 / p.mobile_count().max(1) as f64
+    }
+
+    /// Total momentum of the mobile particles [kg m/s].
+    pub fn momentum(&self) -> DVec3 {
+        let p = &self.particles;
+        (0..p.len())
+            .filter(|&i| p.is_mobile(i))
+            .map(|i| p.mass[i] * p.vel[i])
+            .fold(DVec3::ZERO, |a, b| a + b)
+    }
+}

@@ -1,0 +1,70 @@
+//! A settled bed of the `teaching` preset: static equilibrium and determinism.
+
+use std::sync::OnceLock;
+
+use shearband::params::Params;
+use shearband::particles::Kind;
+use shearband::prepare::{SettleReport, prepare_bed, start_shear};
+use shearband::simulation::Simulation;
+
+fn teaching_bed() -> &'static (Params, Simulation, SettleReport) {
+    static BED: OnceLock<(Params, Simulation, SettleReport)> = OnceLock::new();
+    BED.get_or_init(|| {
+        let params = Params::load("teaching").expect("teaching preset");
+        let (sim, report) = prepare_bed(&params);
+        (params, sim, report)
+    })
+}
+
+#[test]
+fn bottom_carries_the_weight_of_the_bed() {
+    let (params, sim, report) = teaching_bed();
+    assert!(report.converged, "settling did not converge: {report:?}");
+    let p = &sim.particles;
+    let g = params.drive.gravity;
+    let gap = params.prepare.glue_gap;
+    let weight: f64 = (0..p.len()).filter(|&i| p.is_mobile(i)).map(|i| p.mass[i] * g).sum();
+    // Load on the bottom: the smooth bottom's push on mobile particles, plus what mobile
+    // particles press onto the particles glued to the bottom.
+    let mut load = 0.0;
+    for i in 0..p.len() {
+        let on_bottom = p.pos[i].z <= p.radius[i] * (1.0 + gap);
+        match p.kind[i] {
+            Kind::Mobile => {
+                if let Some((overlap, _)) =
+                    sim.cell.wall_contact(shearband::geometry::Wall::Bottom, p.pos[i], p.radius[i])
+                {
+                    let ds = sim.law.delta_star(2.0 * p.radius[i]);
+                    let dm = p.wall_contacts[i][2].delta_max;
+                    let k2 = sim.law.k2(dm, ds);
+                    load += k2 * (overlap - (k2 - sim.law.k1) / k2 * dm);
+                }
+            }
+            _ if on_bottom => load -= p.force[i].z,
+            _ => {}
+        }
+    }
+    let area = sim.cell.bottom_area();
+    let (sigma, expected) = (load / area, weight / area);
+    assert!(
+        (sigma - expected).abs() < 0.05 * expected,
+        "bottom stress {sigma:.2} Pa vs weight/area {expected:.2} Pa"
+    );
+}
+
+#[test]
+fn same_seed_gives_the_same_trajectory_for_any_thread_count() {
+    let (params, bed, _) = teaching_bed();
+    let run = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        pool.install(|| {
+            let mut sim = bed.clone();
+            start_shear(&mut sim, params);
+            sim.run_steps(300);
+            sim.particles.pos.clone()
+        })
+    };
+    let one = run(1);
+    assert_eq!(one, run(2), "1 vs 2 threads");
+    assert_eq!(one, run(1), "repeat with 1 thread");
+}

@@ -1,0 +1,104 @@
+//! Two-particle head-on collisions against the closed forms of a linear spring-dashpot.
+
+use glam::DVec3;
+use shearband::contact::{ContactLaw, contact_duration, restitution};
+use shearband::forces::Environment;
+use shearband::geometry::Cell;
+use shearband::particles::Particles;
+use shearband::simulation::Simulation;
+
+const A: f64 = 1.1e-3;
+const RHO: f64 = 2000.0;
+
+/// Two equal particles far from every wall, approaching head-on along x at ±v/2.
+fn collide(law: ContactLaw, dt_fraction: f64) -> (f64, f64, f64) {
+    let cell = Cell::new(0.01, 0.05, 0.1, std::f64::consts::TAU);
+    let mut p = Particles::default();
+    let gap = 0.2 * A;
+    let c = DVec3::new(0.05, 0.0, 0.05);
+    p.push(c - DVec3::X * (A + 0.5 * gap), A, RHO);
+    p.push(c + DVec3::X * (A + 0.5 * gap), A, RHO);
+    let v = 0.05;
+    p.vel[0] = DVec3::X * (0.5 * v);
+    p.vel[1] = -DVec3::X * (0.5 * v);
+    let m_red = 0.5 * p.mass[0];
+    let t_c = contact_duration(law.k1, law.gamma_n, m_red);
+    let env = Environment {
+        gravity: 0.0,
+        omega: 0.0,
+        damping: 0.0,
+    };
+    let mut sim = Simulation::new(cell, law, p, env, t_c / dt_fraction, 0.1 * A);
+    let ke0 = 0.25 * sim.particles.mass[0] * v * v;
+    let steps = ((gap / v + 2.0 * t_c) / sim.dt) as u64;
+    sim.run_steps(steps);
+    let v_after = (sim.particles.vel[1] - sim.particles.vel[0]).x;
+    let ke1 = sim.energies().kinetic;
+    (v_after / v, ke1 / ke0, restitution(law.k1, law.gamma_n, m_red))
+}
+
+fn linear(gamma_n: f64) -> ContactLaw {
+    ContactLaw {
+        k1: 500.0,
+        kp: 500.0,
+        kc: 0.0,
+        phi_f: 0.05,
+        gamma_n,
+        kt: 0.0,
+        gamma_t: 0.0,
+        mu: 0.0,
+    }
+}
+
+#[test]
+fn restitution_matches_linear_spring_dashpot() {
+    // e = exp(-η t_c); velocity Verlet's error in e is O(dt/t_c), < 1e-3 at t_c/2000.
+    for gamma_n in [0.002, 0.02] {
+        let (e, _, expected) = collide(linear(gamma_n), 2000.0);
+        assert!(
+            (e - expected).abs() < 1e-3,
+            "gamma_n {gamma_n}: e = {e}, closed form {expected}"
+        );
+        assert!(expected < 1.0);
+    }
+}
+
+#[test]
+fn undamped_frictionless_collision_conserves_energy() {
+    let (e, ke_ratio, _) = collide(linear(0.0), 2000.0);
+    assert!((ke_ratio - 1.0).abs() < 1e-6, "KE after / before = {ke_ratio}");
+    assert!((e - 1.0).abs() < 1e-6);
+}
+
+#[test]
+fn momentum_is_conserved_with_plasticity_and_cohesion() {
+    // Newton's third law holds pair by pair, whatever the branch of the law.
+    let law = ContactLaw {
+        k1: 100.0,
+        kp: 500.0,
+        kc: 100.0,
+        phi_f: 0.05,
+        gamma_n: 0.002,
+        kt: 2.0 / 7.0 * 100.0,
+        gamma_t: 0.0005,
+        mu: 0.01,
+    };
+    let cell = Cell::new(0.01, 0.05, 0.1, std::f64::consts::TAU);
+    let mut p = Particles::default();
+    let c = DVec3::new(0.05, 0.0, 0.05);
+    p.push(c - DVec3::new(A, 0.3 * A, 0.0), A, RHO);
+    p.push(c + DVec3::new(A * 0.9, 0.0, 0.0), 0.8 * A, RHO);
+    p.vel[0] = DVec3::new(0.03, 0.01, 0.0);
+    p.vel[1] = DVec3::new(-0.02, 0.0, 0.005);
+    p.ang_vel[0] = DVec3::new(0.0, 0.0, 30.0);
+    let env = Environment {
+        gravity: 0.0,
+        omega: 0.0,
+        damping: 0.0,
+    };
+    let mut sim = Simulation::new(cell, law, p, env, 2e-6, 0.1 * A);
+    let p0 = sim.momentum();
+    sim.run_steps(2000);
+    let p1 = sim.momentum();
+    assert!((p1 - p0).length() < 1e-12 * p0.length(), "{p0} -> {p1}");
+}
