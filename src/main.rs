@@ -249,7 +249,7 @@ fn dispatch(command: Command) -> anyhow::Result<()> {
             );
             let steps = (params.drive.duration / d.dt).ceil();
             println!(
-                "cost: {:.3e} steps, {:.3e} particle-steps for {} s",
+                "cost: {:.3e} steps, {:.3e} particle-steps for {} s of shear",
                 steps,
                 steps * d.particle_count as f64,
                 params.drive.duration

@@ -290,12 +290,12 @@ impl Params {
             );
         }
         let angle = c.opening_angle_deg;
-        if !(angle > 0.0 && (angle <= 180.0 || angle == 360.0)) {
+        if !(angle > 0.0 && (angle <= 120.0 || angle == 360.0)) {
             return fail(
                 "cell.opening_angle_deg",
                 angle,
-                "must be in (0, 180] for a periodic wedge (a wider wedge overlaps its own \
-                 periodic image) or exactly 360 for the whole ring",
+                "must be in (0, 120] for a periodic wedge (the wedge and its two periodic \
+                 neighbours must not overlap: 3·angle <= 360) or exactly 360 for the whole ring",
             );
         }
         let pf = self.prepare.packing_fraction;
@@ -326,15 +326,17 @@ impl Params {
                 ),
             );
         }
-        let arc = d.opening_angle * (c.inner_radius + d.min_radius);
-        if c.opening_angle_deg < 360.0 && arc < 2.0 * a_max * 1.5 {
+        // A particle at the inner cylinder must not reach its own periodic image.
+        let r_in = c.inner_radius + d.min_radius;
+        let chord = 2.0 * r_in * (0.5 * d.opening_angle).sin();
+        if c.opening_angle_deg < 360.0 && chord <= 2.0 * a_max {
             return fail(
                 "cell.opening_angle_deg",
                 c.opening_angle_deg,
                 &format!(
-                    "the wedge must be wider than 1.5 largest diameters at the inner cylinder \
-                     (>= {:.2} degrees) so that no particle touches its own periodic image",
-                    (3.0 * a_max / (c.inner_radius + d.min_radius)).to_degrees()
+                    "too narrow: a particle at the inner cylinder would touch its own periodic \
+                     image; use > {:.2} degrees",
+                    (2.0 * (a_max / r_in).min(1.0).asin()).to_degrees()
                 ),
             );
         }

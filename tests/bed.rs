@@ -46,6 +46,7 @@ fn bottom_carries_the_weight_of_the_bed() {
     }
     let area = sim.cell.bottom_area();
     let (sigma, expected) = (load / area, weight / area);
+    println!("bottom stress {sigma:.3} Pa, weight/area {expected:.3} Pa");
     assert!(
         (sigma - expected).abs() < 0.05 * expected,
         "bottom stress {sigma:.2} Pa vs weight/area {expected:.2} Pa"

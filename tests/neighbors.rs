@@ -28,7 +28,7 @@ proptest! {
     #[test]
     fn cell_list_equals_brute_force(
         seeds in prop::collection::vec((0.0..1.0f64, 0.0..1.0f64, 0.0..1.0f64, 0.0..1.0f64, 0u8..4), 2..400),
-        angle in prop::sample::select(vec![30.0f64, 90.0, 180.0, 360.0]),
+        angle in prop::sample::select(vec![30.0f64, 90.0, 120.0, 360.0]),
         skin in 0.0..1e-3f64,
     ) {
         let cell = Cell::new(0.0147, 0.03, 0.04, angle.to_radians());

@@ -1,0 +1,5 @@
+//! Measurement: what is computed from the simulated state (profiles, fits, statistics).
+
+pub mod fit;
+pub mod profile;
+pub mod stats;

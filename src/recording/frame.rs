@@ -1,0 +1,185 @@
+//! What the simulation thread hands to the recorder: plain data copied out of the state
+//! every `log_every` steps, so that the recorder never touches the simulation.
+
+use glam::DVec3;
+
+use crate::geometry::Cell;
+use crate::measure::profile::{BandFit, Profile};
+use crate::measure::stats::Stats;
+use crate::particles::Kind;
+use crate::simulation::Simulation;
+
+/// Azimuthal displacement rates r·dφ/dt separating the colour classes of the seed's Fig. 4
+/// (0.5, 2 and 4 mm/s at the paper's Ω = 0.01 rev/s) [m/s].
+pub const FIG4_RATES: [f64; 3] = [0.5e-3, 2e-3, 4e-3];
+/// The rotation rate Fig. 4's classes were drawn for [rev/s].
+pub const FIG4_OMEGA: f64 = 0.01;
+
+/// Sent once per run: the static scene.
+#[derive(Clone, Debug)]
+pub struct Scene {
+    pub cell: Cell,
+    /// Filling height [m] (for drawing the cylinders).
+    pub height: f64,
+    /// Glued wall particles: centres [m], radii [m], turning with the outer wall or not.
+    pub glued_positions: Vec<[f32; 3]>,
+    pub glued_radii: Vec<f32>,
+    pub glued_turning: Vec<bool>,
+}
+
+/// Sent at the start of every run segment (a `run` of the interactive session).
+#[derive(Clone, Debug)]
+pub struct Segment {
+    /// Short label, e.g. "kc=50 N/m, omega=0.05 rev/s".
+    pub label: String,
+    /// The run's parameters as Markdown (kc, Ω, preset, seed, time step...).
+    pub markdown: String,
+    /// Colour-class limits of Fig. 4, scaled to this segment's Ω [m/s].
+    pub rate_thresholds: [f64; 3],
+    /// Simulated time at which the segment starts [s].
+    pub start_time: f64,
+}
+
+/// Normal forces of touching contacts, as segments between particle centres.
+#[derive(Clone, Debug, Default)]
+pub struct ForceNetwork {
+    pub start: Vec<[f32; 3]>,
+    pub end: Vec<[f32; 3]>,
+    /// Signed normal force [N], positive repulsive.
+    pub force: Vec<f32>,
+    /// Contacts that were left out to keep the frame small.
+    pub decimated: usize,
+}
+
+/// One snapshot of the run.
+#[derive(Clone, Debug)]
+pub struct Frame {
+    /// Simulated time [s].
+    pub time: f64,
+    pub step: u64,
+    /// Mobile particles: centres [m], radii [m], azimuthal displacement rate r·dφ/dt [m/s].
+    pub positions: Vec<[f32; 3]>,
+    pub radii: Vec<f32>,
+    pub azimuthal_rate: Vec<f32>,
+    /// Present on frames that carry the force network.
+    pub forces: Option<ForceNetwork>,
+    /// Time-averaged surface profile ω/Ω(r) and its eq. (5) fit.
+    pub profile: Option<(Profile, Option<BandFit>)>,
+    pub stats: Stats,
+    /// Throughput since the previous frame.
+    pub particle_steps_per_second: f64,
+}
+
+/// What the force network of a frame should hold.
+#[derive(Clone, Copy, Debug)]
+pub struct ForceOptions {
+    /// Keep only contacts whose midpoint height lies in [zmin, zmax] [m].
+    pub slab: Option<(f64, f64)>,
+    /// At most this many segments (every k-th contact is kept beyond it).
+    pub max_segments: usize,
+}
+
+fn f32x3(v: DVec3) -> [f32; 3] {
+    [v.x as f32, v.y as f32, v.z as f32]
+}
+
+/// Builds frames, remembering the previous azimuths to turn displacements into rates.
+#[derive(Clone, Debug, Default)]
+pub struct FrameCapture {
+    last: Option<(f64, Vec<f64>)>,
+}
+
+impl FrameCapture {
+    /// Copies the mobile particles out of `sim`. The azimuthal rate is r·Δφ/Δt since the
+    /// previous capture (wraps across the periodic plane undone), or r·ω for the first.
+    pub fn particles(&mut self, sim: &Simulation) -> (Vec<[f32; 3]>, Vec<f32>, Vec<f32>) {
+        let p = &sim.particles;
+        let opening = sim.cell.opening;
+        let mobile: Vec<usize> = (0..p.len()).filter(|&i| p.kind[i] == Kind::Mobile).collect();
+        let phi: Vec<f64> = mobile.iter().map(|&i| Cell::azimuth(p.pos[i])).collect();
+        let rates: Vec<f32> = match &self.last {
+            Some((t0, phi0)) if phi0.len() == phi.len() && sim.time > *t0 => {
+                let dt = sim.time - t0;
+                mobile
+                    .iter()
+                    .zip(phi.iter().zip(phi0))
+                    .map(|(&i, (&a, &b))| {
+                        let mut d = a - b;
+                        let period = if sim.cell.is_periodic() { opening } else { std::f64::consts::TAU };
+                        while d > 0.5 * period {
+                            d -= period;
+                        }
+                        while d < -0.5 * period {
+                            d += period;
+                        }
+                        (p.pos[i].truncate().length() * d / dt) as f32
+                    })
+                    .collect()
+            }
+            _ => mobile
+                .iter()
+                .map(|&i| {
+                    let (x, v) = (p.pos[i], p.vel[i]);
+                    let r = x.truncate().length();
+                    ((x.x * v.y - x.y * v.x) / r) as f32
+                })
+                .collect(),
+        };
+        self.last = Some((sim.time, phi));
+        (
+            mobile.iter().map(|&i| f32x3(p.pos[i])).collect(),
+            mobile.iter().map(|&i| p.radius[i] as f32).collect(),
+            rates,
+        )
+    }
+}
+
+/// The network of touching contacts (pairs with at least one mobile particle).
+pub fn force_network(sim: &Simulation, options: ForceOptions) -> ForceNetwork {
+    let p = &sim.particles;
+    let mut chosen: Vec<(DVec3, DVec3, f64)> = Vec::new();
+    for (pair, out) in sim.neighbors.pairs.iter().zip(&sim.pair_forces) {
+        if out.overlap <= 0.0 {
+            continue;
+        }
+        let a = p.pos[pair.i as usize];
+        let b = sim.cell.image(pair.image).apply(p.pos[pair.j as usize]);
+        if let Some((lo, hi)) = options.slab {
+            let z = 0.5 * (a.z + b.z);
+            if z < lo || z > hi {
+                continue;
+            }
+        }
+        chosen.push((a, b, out.normal_force));
+    }
+    let total = chosen.len();
+    let stride = total.div_ceil(options.max_segments.max(1)).max(1);
+    let mut net = ForceNetwork::default();
+    for (a, b, f) in chosen.into_iter().step_by(stride) {
+        net.start.push(f32x3(a));
+        net.end.push(f32x3(b));
+        net.force.push(f as f32);
+    }
+    net.decimated = total - net.force.len();
+    net
+}
+
+/// The static scene of a simulation.
+pub fn scene(sim: &Simulation, height: f64) -> Scene {
+    let p = &sim.particles;
+    let glued: Vec<usize> = (0..p.len()).filter(|&i| p.kind[i] != Kind::Mobile).collect();
+    Scene {
+        cell: sim.cell.clone(),
+        height,
+        glued_positions: glued.iter().map(|&i| f32x3(p.pos[i])).collect(),
+        glued_radii: glued.iter().map(|&i| p.radius[i] as f32).collect(),
+        glued_turning: glued.iter().map(|&i| p.kind[i] == Kind::Turning).collect(),
+    }
+}
+
+/// Fig. 4 class limits for rotation rate `omega` [rev/s]: the paper's limits scaled by
+/// Ω/0.01 rev/s, so the classes mark the same fractions of the wall speed.
+pub fn rate_thresholds(omega: f64) -> [f64; 3] {
+    let s = if omega > 0.0 { omega / FIG4_OMEGA } else { 1.0 };
+    FIG4_RATES.map(|r| r * s)
+}

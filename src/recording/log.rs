@@ -1,0 +1,1 @@
+//! Rerun logging of scenes, segments and frames (placeholder, being written).

@@ -1,0 +1,1 @@
+//! Colours and widths (placeholder, being written).
