@@ -16,5 +16,6 @@ pub mod params;
 pub mod particles;
 pub mod prepare;
 pub mod recording;
+pub mod session;
 pub mod simulation;
 pub mod snapshot;

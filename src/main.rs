@@ -10,7 +10,8 @@ use clap::{Parser, Subcommand};
 use shearband::bed::{BedOrigin, load_or_prepare};
 use shearband::contact::force_overlap_curve;
 use shearband::params::Params;
-use shearband::prepare::start_shear;
+use shearband::recording::{Recorder, Sink};
+use shearband::session::{Control, Session};
 use shearband::snapshot::Snapshot;
 
 #[derive(Parser)]
@@ -37,6 +38,34 @@ struct RunArgs {
     /// Settled bed to start from (prepared and cached under recordings/beds/ if absent).
     #[arg(long)]
     bed: Option<PathBuf>,
+    /// Recording file (default recordings/<preset>-kc<kc>.rrd).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Stream to a running Rerun viewer instead of a file (optionally its gRPC URL).
+    #[arg(long, num_args = 0..=1, default_missing_value = "")]
+    connect: Option<String>,
+    /// Spawn a Rerun viewer (must be installed) and stream to it.
+    #[arg(long, conflicts_with = "connect")]
+    spawn: bool,
+    /// Record nothing (no .rrd, no viewer).
+    #[arg(long, conflicts_with_all = ["connect", "spawn"])]
+    no_record: bool,
+    /// Restrict the force network to the height slab zmin,zmax [m] (as the seed's Fig. 8).
+    #[arg(long, value_parser = parse_slab, allow_hyphen_values = true)]
+    force_slab: Option<(f64, f64)>,
+}
+
+fn parse_slab(s: &str) -> Result<(f64, f64), String> {
+    let parts: Vec<&str> = s.split(',').collect();
+    let [a, b] = parts.as_slice() else {
+        return Err(format!("{s:?}: expected zmin,zmax in metres"));
+    };
+    let a: f64 = a.trim().parse().map_err(|_| format!("{a:?} is not a number"))?;
+    let b: f64 = b.trim().parse().map_err(|_| format!("{b:?} is not a number"))?;
+    if !(a.is_finite() && b.is_finite() && a < b) {
+        return Err(format!("{s:?}: need finite zmin < zmax"));
+    }
+    Ok((a, b))
 }
 
 #[derive(Subcommand)]
@@ -45,9 +74,12 @@ enum Command {
     Run {
         #[command(flatten)]
         args: RunArgs,
-        /// Output path of the final state (default recordings/<preset>-kc<kc>.state).
-        #[arg(long)]
-        out: Option<PathBuf>,
+    },
+    /// Keep one settled bed in memory and read commands from stdin:
+    /// `set kc X`, `set omega X`, `run T`, `status`, `save PATH`, `quit`.
+    Interactive {
+        #[command(flatten)]
+        args: RunArgs,
     },
     /// Prepare and save the settled bed of a preset.
     Prepare {
@@ -131,7 +163,8 @@ fn load_params(args: &RunArgs) -> anyhow::Result<Params> {
 
 fn dispatch(command: Command) -> anyhow::Result<()> {
     match command {
-        Command::Run { args, out } => run(&args, out),
+        Command::Run { args } => run(&args),
+        Command::Interactive { args } => interactive(&args),
         Command::Prepare { preset, out } => {
             let params = Params::load(&preset)?;
             let t0 = Instant::now();
@@ -259,15 +292,14 @@ fn dispatch(command: Command) -> anyhow::Result<()> {
     }
 }
 
-fn run(args: &RunArgs, out: Option<PathBuf>) -> anyhow::Result<()> {
+/// Loads the bed and opens the recording of a run or an interactive session.
+fn open_session(args: &RunArgs) -> anyhow::Result<(Session, Option<PathBuf>)> {
     let params = load_params(args)?;
-    let d = params.derived();
-    let t0 = Instant::now();
-    let (mut sim, origin) = load_or_prepare(&params, args.bed.as_deref())?;
+    let (sim, origin) = load_or_prepare(&params, args.bed.as_deref())?;
     match &origin {
         BedOrigin::Loaded(p) => eprintln!("loaded settled bed {}", p.display()),
         BedOrigin::Prepared(r, p) => eprintln!(
-            "prepared bed: {} particles, settled {:.3} s simulated (KE/E_el {:.1e}), {} + {} glued, saved to {}",
+            "prepared bed: {} particles, settled {:.3} s simulated (KE/E_el {:.1e}), {} fixed + {} turning glued, saved to {}",
             sim.particles.len(),
             r.time,
             r.ke_ratio,
@@ -276,34 +308,87 @@ fn run(args: &RunArgs, out: Option<PathBuf>) -> anyhow::Result<()> {
             p.display()
         ),
     }
-    start_shear(&mut sim, &params);
-    let steps = (params.drive.duration / d.dt).ceil() as u64;
-    let t1 = Instant::now();
-    let report_every = (steps / 20).max(1);
-    for s in 0..steps {
-        sim.step();
-        if (s + 1) % report_every == 0 {
-            let e = sim.energies();
-            eprintln!(
-                "t = {:.3} s, step {}, KE = {:.3e} J, Z = {:.2}, {:.2e} particle-steps/s",
-                sim.time,
-                sim.steps,
-                e.kinetic,
-                sim.coordination_number(),
-                sim.particles.len() as f64 * (s + 1) as f64 / t1.elapsed().as_secs_f64()
-            );
+    let (sink, file) = if args.no_record {
+        (None, None)
+    } else if args.spawn {
+        (Some(Sink::Spawn), None)
+    } else if let Some(url) = &args.connect {
+        (Some(Sink::Connect((!url.is_empty()).then(|| url.clone()))), None)
+    } else {
+        let path = args.out.clone().unwrap_or_else(|| {
+            PathBuf::from(format!("recordings/{}-kc{}.rrd", params.name, params.material.kc))
+        });
+        (Some(Sink::File(path.clone())), Some(path))
+    };
+    let recorder = sink
+        .map(|s| Recorder::start(s, "shearband"))
+        .transpose()?;
+    Ok((Session::new(params, sim, recorder, args.force_slab), file))
+}
+
+fn run(args: &RunArgs) -> anyhow::Result<()> {
+    let (mut session, file) = open_session(args)?;
+    let duration = session.params.drive.duration;
+    let chunks = 20;
+    let t0 = Instant::now();
+    for _ in 0..chunks {
+        session.run_for(duration / chunks as f64);
+        eprintln!(
+            "{} ({:.1} s wall)",
+            session.status(),
+            t0.elapsed().as_secs_f64()
+        );
+    }
+    let state = file.as_ref().map(|f| f.with_extension("state"));
+    if let Some(state) = &state {
+        Snapshot::of(&session.sim).save(state)?;
+    }
+    let summary = session.finish()?;
+    eprintln!(
+        "done: {} steps, {:.3} s simulated in {:.1} s wall ({:.2e} particle-steps/s); \
+         frames recorded {} (skipped {}); inertial number {}",
+        summary.steps,
+        summary.simulated_time,
+        summary.wall_seconds,
+        summary.particle_steps as f64 / summary.wall_seconds,
+        summary.frames_sent,
+        summary.frames_skipped,
+        summary.inertial_number.map_or("n/a".into(), |i| format!("{i:.2e}"))
+    );
+    if let Some(f) = file {
+        eprintln!("recording: {}", f.display());
+    }
+    if let Some(s) = state {
+        eprintln!("final state: {}", s.display());
+    }
+    Ok(())
+}
+
+fn interactive(args: &RunArgs) -> anyhow::Result<()> {
+    use std::io::BufRead;
+    let (mut session, file) = open_session(args)?;
+    eprintln!("ready: {}", session.status());
+    for line in std::io::stdin().lock().lines() {
+        let line = line?;
+        if line.trim().is_empty() || line.trim_start().starts_with('#') {
+            continue;
+        }
+        match Control::parse(&line) {
+            Ok(Control::Quit) => break,
+            Ok(c) => match session.apply(c) {
+                Ok(reply) => println!("{reply}"),
+                Err(e) => println!("error: {e}"),
+            },
+            Err(e) => println!("error: {e}"),
         }
     }
-    let out = out.unwrap_or_else(|| {
-        PathBuf::from(format!("recordings/{}-kc{}.state", params.name, params.material.kc))
-    });
-    Snapshot::of(&sim).save(&out)?;
+    let summary = session.finish()?;
     eprintln!(
-        "done: {} steps in {:.1} s wall (total {:.1} s); final state {}",
-        steps,
-        t1.elapsed().as_secs_f64(),
-        t0.elapsed().as_secs_f64(),
-        out.display()
+        "done: {:.3} s simulated, frames recorded {} (skipped {})",
+        summary.simulated_time, summary.frames_sent, summary.frames_skipped
     );
+    if let Some(f) = file {
+        eprintln!("recording: {}", f.display());
+    }
     Ok(())
 }

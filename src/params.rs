@@ -25,6 +25,36 @@ pub struct Params {
     pub drive: Drive,
     pub time: TimeStepping,
     pub prepare: Preparation,
+    #[serde(default)]
+    pub record: RecordSettings,
+}
+
+/// What is recorded and how often (defaults suit a few thousand particles).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RecordSettings {
+    /// Frames per simulated second.
+    pub frames_per_second: f64,
+    /// The force network goes into every n-th frame.
+    pub force_every: u64,
+    /// At most this many force segments per frame (decimated beyond).
+    pub max_force_segments: usize,
+    /// Length of the sliding window of the surface profile [s].
+    pub profile_window: f64,
+    /// Thickness of the surface layer of the profile, in mean diameters.
+    pub surface_depth: f64,
+}
+
+impl Default for RecordSettings {
+    fn default() -> Self {
+        Self {
+            frames_per_second: 25.0,
+            force_every: 5,
+            max_force_segments: 20_000,
+            profile_window: 1.0,
+            surface_depth: 1.5,
+        }
+    }
 }
 
 /// Contact-law and bulk material parameters, in the paper's units (before scaling).
@@ -297,6 +327,19 @@ impl Params {
                 "must be in (0, 120] for a periodic wedge (the wedge and its two periodic \
                  neighbours must not overlap: 3·angle <= 360) or exactly 360 for the whole ring",
             );
+        }
+        let r = &self.record;
+        for (field, v) in [
+            ("record.frames_per_second", r.frames_per_second),
+            ("record.profile_window", r.profile_window),
+            ("record.surface_depth", r.surface_depth),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return fail(field, v, "must be a finite number > 0");
+            }
+        }
+        if r.force_every == 0 {
+            return fail("record.force_every", 0.0, "must be >= 1");
         }
         let pf = self.prepare.packing_fraction;
         if !(pf > 0.0 && pf < 0.75) {

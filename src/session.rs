@@ -1,0 +1,367 @@
+//! A session: one settled bed in memory, sheared in one or more segments whose parameters
+//! (kc, Ω) may change in between, with frames streamed to a recorder.
+//!
+//! `shearband run` is a session with one segment; `shearband interactive` reads
+//! [`Control`] lines from stdin; tests drive [`Session::apply`] directly.
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use crate::measure::profile::{BandFit, SurfaceProfile};
+use crate::measure::stats::{Stats, stats};
+use crate::params::Params;
+use crate::prepare::{bed_height, start_shear};
+use crate::recording::frame::{
+    ForceOptions, Frame, FrameCapture, Segment, force_network, rate_thresholds, scene,
+};
+use crate::recording::{Message, Recorder};
+use crate::simulation::Simulation;
+use crate::snapshot::Snapshot;
+
+/// A command of the control channel.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Control {
+    /// `set kc X`: adhesion stiffness [N/m, paper units] for the following runs.
+    SetKc(f64),
+    /// `set omega X`: rotation rate [rev/s] for the following runs.
+    SetOmega(f64),
+    /// `run T`: shear for T simulated seconds.
+    Run(f64),
+    /// `status`: one line about the state.
+    Status,
+    /// `save PATH`: write the current state.
+    Save(PathBuf),
+    /// `quit`.
+    Quit,
+}
+
+impl Control {
+    /// Parses one line of the control language; the error is one line for the user.
+    pub fn parse(line: &str) -> Result<Self, String> {
+        let words: Vec<&str> = line.split_whitespace().collect();
+        let number = |w: Option<&&str>, what: &str| -> Result<f64, String> {
+            let w = w.ok_or_else(|| format!("{what}: missing value"))?;
+            let v: f64 = w.parse().map_err(|_| format!("{what}: {w:?} is not a number"))?;
+            if v.is_finite() {
+                Ok(v)
+            } else {
+                Err(format!("{what}: {w} is not finite"))
+            }
+        };
+        match words.as_slice() {
+            ["set", "kc", rest @ ..] if rest.len() <= 1 => {
+                let v = number(rest.first(), "set kc")?;
+                if v < 0.0 {
+                    return Err(format!("set kc: {v} must be >= 0 N/m"));
+                }
+                Ok(Control::SetKc(v))
+            }
+            ["set", "omega", rest @ ..] if rest.len() <= 1 => {
+                let v = number(rest.first(), "set omega")?;
+                if v < 0.0 {
+                    return Err(format!("set omega: {v} must be >= 0 rev/s"));
+                }
+                Ok(Control::SetOmega(v))
+            }
+            ["run", rest @ ..] if rest.len() <= 1 => {
+                let v = number(rest.first(), "run")?;
+                if v <= 0.0 {
+                    return Err(format!("run: {v} must be > 0 simulated seconds"));
+                }
+                Ok(Control::Run(v))
+            }
+            ["status"] => Ok(Control::Status),
+            ["save", path] => Ok(Control::Save(PathBuf::from(path))),
+            ["quit"] | ["exit"] => Ok(Control::Quit),
+            [] => Err("empty command".into()),
+            _ => Err(format!(
+                "unknown command {line:?}; expected: set kc X | set omega X | run T | status | save PATH | quit"
+            )),
+        }
+    }
+}
+
+/// What a finished session reports.
+#[derive(Clone, Debug, Default)]
+pub struct Summary {
+    pub steps: u64,
+    /// Particles × steps of this session.
+    pub particle_steps: u64,
+    pub simulated_time: f64,
+    pub wall_seconds: f64,
+    pub frames_sent: u64,
+    pub frames_skipped: u64,
+    pub band: Option<BandFit>,
+    pub stats: Stats,
+    pub inertial_number: Option<f64>,
+}
+
+/// One bed, its parameters and its recording.
+pub struct Session {
+    pub params: Params,
+    pub sim: Simulation,
+    recorder: Option<Recorder>,
+    capture: FrameCapture,
+    profile: SurfaceProfile,
+    force: ForceOptions,
+    segment: Option<Segment>,
+    /// Parameters changed since the current segment started.
+    dirty: bool,
+    frames: u64,
+    started: Instant,
+    last_frame: (Instant, u64),
+    last_band: Option<BandFit>,
+    last_stats: Stats,
+}
+
+impl Session {
+    /// Takes a settled bed; sends the static scene to the recorder.
+    pub fn new(params: Params, bed: Simulation, recorder: Option<Recorder>, slab: Option<(f64, f64)>) -> Self {
+        let d = params.derived();
+        let mean_d = 2.0 * d.mean_radius;
+        let mut sim = bed;
+        start_shear(&mut sim, &params);
+        let frame_dt = 1.0 / params.record.frames_per_second;
+        let window = (params.record.profile_window / frame_dt).round().max(1.0) as usize;
+        let profile = SurfaceProfile::new(&sim, mean_d, params.record.surface_depth * mean_d, window);
+        if let Some(r) = &recorder {
+            r.send(Message::Scene(Box::new(scene(&sim, bed_height(&sim.particles)))));
+        }
+        let force = ForceOptions {
+            slab,
+            max_segments: params.record.max_force_segments,
+        };
+        Self {
+            params,
+            sim,
+            recorder,
+            capture: FrameCapture::default(),
+            profile,
+            force,
+            segment: None,
+            dirty: true,
+            frames: 0,
+            started: Instant::now(),
+            last_frame: (Instant::now(), 0),
+            last_band: None,
+            last_stats: Stats::default(),
+        }
+    }
+
+    /// Applies one control command; Ok carries the one-line reply. Errors change nothing.
+    pub fn apply(&mut self, command: Control) -> Result<String, String> {
+        match command {
+            Control::SetKc(kc) => {
+                let mut p = self.params.clone();
+                p.material.kc = kc;
+                p.validate().map_err(|e| e.to_string())?;
+                self.params = p;
+                self.dirty = true;
+                Ok(format!("kc = {kc} N/m from the next run"))
+            }
+            Control::SetOmega(omega) => {
+                let mut p = self.params.clone();
+                p.drive.omega = omega;
+                p.validate().map_err(|e| e.to_string())?;
+                self.params = p;
+                self.dirty = true;
+                Ok(format!("omega = {omega} rev/s from the next run"))
+            }
+            Control::Run(t) => {
+                self.run_for(t);
+                Ok(self.status())
+            }
+            Control::Status => Ok(self.status()),
+            Control::Save(path) => {
+                Snapshot::of(&self.sim)
+                    .save(&path)
+                    .map_err(|e| format!("save {}: {e}", path.display()))?;
+                Ok(format!("saved state at t = {:.4} s to {}", self.sim.time, path.display()))
+            }
+            Control::Quit => Ok("bye".into()),
+        }
+    }
+
+    /// One line: time, parameters, band and Bond number.
+    pub fn status(&self) -> String {
+        let band = match self.last_band {
+            Some(b) => format!(
+                "Rs-Rc = {:.2} mm, W = {:.2} mm",
+                (self.sim.cell.split_radius - b.rc) * 1e3,
+                b.width * 1e3
+            ),
+            None => "no band fit yet".into(),
+        };
+        format!(
+            "t = {:.3} s, kc = {} N/m, omega = {} rev/s, {band}, Bo = {:.2}, Z = {:.2}",
+            self.sim.time,
+            self.params.material.kc,
+            self.params.drive.omega,
+            self.last_stats.bond_number,
+            self.last_stats.coordination
+        )
+    }
+
+    fn begin_segment(&mut self) {
+        start_shear(&mut self.sim, &self.params);
+        self.profile.clear();
+        self.capture = FrameCapture::default();
+        let p = &self.params;
+        let d = p.derived();
+        let label = format!("kc={} N/m, omega={} rev/s", p.material.kc, p.drive.omega);
+        let markdown = format!(
+            "# Run segment: {label}\n\n\
+             | parameter | value |\n|---|---|\n\
+             | preset | {} |\n| seed | {} |\n| kc (paper units) | {} N/m |\n\
+             | kc (simulated, x{} scale) | {} N/m |\n| k1, kp | {} N/m, {} N/m |\n\
+             | Omega | {} rev/s |\n| time step | {:.4e} s = t_c/{} |\n\
+             | stability limit | {:.4e} s |\n| mean radius | {:.4e} m |\n\
+             | mobile particles | {} |\n| segment starts at | {:.4} s |\n",
+            p.name,
+            p.seed,
+            p.material.kc,
+            p.particles.particle_scale,
+            d.law.kc,
+            d.law.k1,
+            d.law.kp,
+            p.drive.omega,
+            d.dt,
+            p.time.dt_fraction,
+            d.dt_limit,
+            d.mean_radius,
+            self.sim.particles.mobile_count(),
+            self.sim.time
+        );
+        let segment = Segment {
+            label,
+            markdown,
+            rate_thresholds: rate_thresholds(p.drive.omega),
+            start_time: self.sim.time,
+        };
+        if let Some(r) = &self.recorder {
+            r.send(Message::Segment(Box::new(segment.clone())));
+        }
+        self.segment = Some(segment);
+        self.dirty = false;
+    }
+
+    /// Shears for `duration` simulated seconds, logging a frame every 1/frames_per_second.
+    pub fn run_for(&mut self, duration: f64) {
+        if self.dirty {
+            self.begin_segment();
+        }
+        let dt = self.sim.dt;
+        let steps = (duration / dt).round().max(1.0) as u64;
+        let every = ((1.0 / self.params.record.frames_per_second) / dt).round().max(1.0) as u64;
+        for _ in 0..steps {
+            self.sim.step();
+            if self.sim.steps % every == 0 {
+                self.frame();
+            }
+        }
+    }
+
+    /// Measures and, if recording, sends a frame.
+    fn frame(&mut self) {
+        let mean_radius = self.params.derived().mean_radius;
+        self.profile.accumulate(&self.sim);
+        let profile = self.profile.profile();
+        let band = profile.fit();
+        self.last_band = band.or(self.last_band);
+        self.last_stats = stats(&self.sim, mean_radius);
+        let Some(recorder) = self.recorder.as_mut() else {
+            self.frames += 1;
+            return;
+        };
+        let now = Instant::now();
+        let (t0, s0) = self.last_frame;
+        let rate = self.sim.particles.len() as f64 * (self.sim.steps - s0) as f64
+            / now.duration_since(t0).as_secs_f64().max(1e-9);
+        self.last_frame = (now, self.sim.steps);
+        let (positions, radii, azimuthal_rate) = self.capture.particles(&self.sim);
+        let forces = (self.frames % self.params.record.force_every == 0)
+            .then(|| force_network(&self.sim, self.force));
+        let frame = Frame {
+            time: self.sim.time,
+            step: self.sim.steps,
+            positions,
+            radii,
+            azimuthal_rate,
+            forces,
+            profile: Some((profile, band)),
+            stats: self.last_stats,
+            particle_steps_per_second: rate,
+        };
+        recorder.offer(frame);
+        self.frames += 1;
+    }
+
+    /// The latest band fit of the surface profile.
+    pub fn band(&self) -> Option<BandFit> {
+        self.last_band
+    }
+
+    /// Inertial number I = γ̇·d/√(p/ρ) in the band at the surface layer's depth, with γ̇ the
+    /// largest strain rate of the fitted eq. (5) profile.
+    pub fn inertial_number(&self) -> Option<f64> {
+        let b = self.last_band?;
+        let d = self.params.derived();
+        let omega = d.omega_rad;
+        let strain_rate = b.rc * omega * 2.0 * b.a2.abs() / (std::f64::consts::PI.sqrt() * b.width);
+        let depth = self.params.record.surface_depth * 2.0 * d.mean_radius;
+        let p = d.density * self.params.prepare.packing_fraction * self.params.drive.gravity * depth;
+        Some(strain_rate * 2.0 * d.mean_radius / (p / d.density).sqrt())
+    }
+
+    /// Sends the summary, flushes the recording and reports.
+    pub fn finish(mut self) -> anyhow::Result<Summary> {
+        let summary = Summary {
+            steps: self.sim.steps,
+            particle_steps: self.sim.steps * self.sim.particles.len() as u64,
+            simulated_time: self.sim.time,
+            wall_seconds: self.started.elapsed().as_secs_f64(),
+            frames_sent: self.recorder.as_ref().map_or(0, |r| r.sent()),
+            frames_skipped: self.recorder.as_ref().map_or(0, |r| r.skipped()),
+            band: self.last_band,
+            stats: self.last_stats,
+            inertial_number: self.inertial_number(),
+        };
+        if let Some(mut r) = self.recorder.take() {
+            r.send(Message::Summary(summary.to_markdown(&self.sim)));
+            r.finish()?;
+        }
+        Ok(summary)
+    }
+}
+
+impl Summary {
+    /// Markdown for the recording's summary document.
+    pub fn to_markdown(&self, sim: &Simulation) -> String {
+        let band = match self.band {
+            Some(b) => format!(
+                "| Rs - Rc (top) | {:.3} mm |\n| W (top) | {:.3} ± {:.3} mm |\n| A1, A2 | {:.3}, {:.3} |\n",
+                (sim.cell.split_radius - b.rc) * 1e3,
+                b.width * 1e3,
+                b.width_error * 1e3,
+                b.a1,
+                b.a2
+            ),
+            None => "| band | no fit |\n".into(),
+        };
+        format!(
+            "# Run summary\n\n| quantity | value |\n|---|---|\n\
+             | steps | {} |\n| simulated time | {:.4} s |\n| wall time | {:.1} s |\n\
+             | frames recorded / skipped | {} / {} |\n{band}\
+             | global Bond number | {:.3} |\n| coordination number | {:.3} |\n\
+             | inertial number | {} |\n",
+            self.steps,
+            self.simulated_time,
+            self.wall_seconds,
+            self.frames_sent,
+            self.frames_skipped,
+            self.stats.bond_number,
+            self.stats.coordination,
+            self.inertial_number.map_or("n/a".into(), |i| format!("{i:.2e}"))
+        )
+    }
+}
