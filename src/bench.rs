@@ -14,6 +14,8 @@ pub struct BenchResult {
     pub steps: u64,
     pub seconds: f64,
     pub contacts_per_particle: f64,
+    /// Candidate pairs of the Verlet list per particle.
+    pub pairs_per_particle: f64,
     pub rebuilds: u64,
 }
 
@@ -44,6 +46,7 @@ pub fn run(bed: &Simulation, params: &Params, threads: usize, warmup: u64, steps
             steps,
             seconds,
             contacts_per_particle: sim.coordination_number(),
+            pairs_per_particle: sim.neighbors.pairs.len() as f64 / sim.particles.len() as f64,
             rebuilds: sim.rebuilds - rebuilds,
         }
     })

@@ -52,12 +52,8 @@ pub struct ContactKinematics {
     pub normal: DVec3,
     /// Overlap δ > 0 [m].
     pub overlap: f64,
-    /// Effective diameter 2·a1·a2/(a1+a2) [m] (2·a for a wall).
-    pub d_eff: f64,
-    /// Distance from the centre of `i` to the contact point [m].
-    pub arm_i: f64,
-    /// Distance from the centre of the partner to the contact point [m] (unused for walls).
-    pub arm_j: f64,
+    /// δmax^p of this contact, [`ContactLaw::delta_star`] of its effective diameter [m].
+    pub delta_star: f64,
     /// Velocity of `i`'s surface relative to the partner's at the contact point [m/s].
     pub relative_velocity: DVec3,
 }
@@ -67,20 +63,33 @@ pub struct ContactKinematics {
 pub struct ContactForce {
     /// Total force on `i` [N] (the partner gets minus this).
     pub force: DVec3,
-    /// Torque on `i` about its centre [N m].
-    pub torque_i: DVec3,
-    /// Torque on the partner about its centre [N m].
-    pub torque_j: DVec3,
+    /// n × f_t [N]: a body whose centre lies `arm` from the contact point along ∓n feels
+    /// the torque −arm·(n × f_t) (the same sign for both partners), see [`Self::torque`].
+    pub n_cross_ft: DVec3,
     /// Signed normal force including damping [N]; positive is repulsive.
     pub normal_force: f64,
 }
 
+impl ContactForce {
+    /// Torque about the centre of a partner at distance `arm` from the contact point [N m].
+    #[inline]
+    pub fn torque(&self, arm: f64) -> DVec3 {
+        -arm * self.n_cross_ft
+    }
+}
+
 impl ContactLaw {
-    /// δmax^p = kp/(kp-k1)·φf·d_eff, the overlap at which the limit branch starts (eq. 2).
+    /// δmax^p = kp/(kp-k1)·φf·d_eff, the overlap at which the limit branch starts (eq. 2),
+    /// for the effective diameter d_eff = 2·a1·a2/(a1+a2) (2·a against a wall).
     /// Infinite for kp = k1 (no plasticity).
     pub fn delta_star(&self, d_eff: f64) -> f64 {
+        self.delta_star_per_diameter() * d_eff
+    }
+
+    /// δmax^p per unit effective diameter, kp/(kp-k1)·φf (hoisted out of hot loops).
+    pub fn delta_star_per_diameter(&self) -> f64 {
         if self.kp > self.k1 {
-            self.kp / (self.kp - self.k1) * self.phi_f * d_eff
+            self.kp / (self.kp - self.k1) * self.phi_f
         } else {
             f64::INFINITY
         }
@@ -161,29 +170,22 @@ impl ContactLaw {
         dt: f64,
     ) -> ContactForce {
         let n = k.normal;
-        let delta_star = self.delta_star(k.d_eff);
+        let delta_star = k.delta_star;
         let f_hys = self.hysteretic_force(k.overlap, delta_star, &mut state.delta_max);
         let v_n = k.relative_velocity.dot(n);
         let f_n = f_hys - self.gamma_n * v_n;
 
-        // Tangential spring: rotate into the current tangent plane (keeping its length),
-        // then integrate the tangential slip.
+        // Tangential spring: project into the current tangent plane (the contact turns by
+        // a tiny angle per step, so the length lost is second order), then add the slip.
         let v_t = k.relative_velocity - v_n * n;
         let mut xi = state.xi;
-        if xi != DVec3::ZERO {
-            let len = xi.length();
-            xi -= xi.dot(n) * n;
-            let new_len = xi.length();
-            if new_len > 0.0 {
-                xi *= len / new_len;
-            }
-        }
+        xi -= xi.dot(n) * n;
         xi += v_t * dt;
         let mut f_t = -self.kt * xi - self.gamma_t * v_t;
         let limit = self.mu * (f_hys + self.kc * k.overlap).max(0.0);
-        let f_t_len = f_t.length();
-        if f_t_len > limit {
-            f_t *= if f_t_len > 0.0 { limit / f_t_len } else { 0.0 };
+        let f_t_len2 = f_t.length_squared();
+        if f_t_len2 > limit * limit {
+            f_t *= limit / f_t_len2.sqrt();
             xi = if self.kt > 0.0 {
                 -(f_t + self.gamma_t * v_t) / self.kt
             } else {
@@ -192,11 +194,9 @@ impl ContactLaw {
         }
         state.xi = xi;
 
-        let n_cross_ft = n.cross(f_t);
         ContactForce {
             force: f_n * n + f_t,
-            torque_i: -k.arm_i * n_cross_ft,
-            torque_j: -k.arm_j * n_cross_ft,
+            n_cross_ft: n.cross(f_t),
             normal_force: f_n,
         }
     }
@@ -405,9 +405,7 @@ mod tests {
         let kin = ContactKinematics {
             normal: DVec3::Z,
             overlap: 0.3 * ds,
-            d_eff: D,
-            arm_i: D,
-            arm_j: D,
+            delta_star: ds,
             relative_velocity: DVec3::new(10.0, 0.0, 0.0),
         };
         let out = law.evaluate(&kin, &mut state, 1e-3);

@@ -247,13 +247,14 @@ fn dispatch(command: Command) -> anyhow::Result<()> {
                 let r = shearband::bench::run(&bed, &params, t, steps / 10, steps);
                 println!(
                     "threads {}: {:.3e} particle-steps/s ({} particles x {} steps in {:.2} s, \
-                     {:.2} contacts/particle, {} rebuilds)",
+                     {:.2} contacts/particle, {:.2} list pairs/particle, {} rebuilds)",
                     r.threads,
                     r.particle_steps_per_second(),
                     r.particles,
                     r.steps,
                     r.seconds,
                     r.contacts_per_particle,
+                    r.pairs_per_particle,
                     r.rebuilds
                 );
             }

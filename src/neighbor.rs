@@ -48,6 +48,8 @@ pub struct NeighborList {
     pub pairs: Vec<Pair>,
     /// History of each pair, parallel to `pairs`.
     pub states: Vec<ContactState>,
+    /// Effective diameter 2·a_i·a_j/(a_i + a_j) of each pair [m], parallel to `pairs`.
+    pub d_eff: Vec<f64>,
     /// Pairs with first particle p are `pairs[first_start[p]..first_start[p+1]]`.
     pub first_start: Vec<u32>,
     /// Indices of pairs whose second particle is p: `by_second[second_start[p]..second_start[p+1]]`.
@@ -60,17 +62,6 @@ pub struct NeighborList {
 }
 
 impl NeighborList {
-    /// True once some particle moved more than half the skin since the last build.
-    pub fn needs_rebuild(&self, pos: &[DVec3]) -> bool {
-        if self.reference.len() != pos.len() {
-            return true;
-        }
-        let limit = 0.25 * self.skin * self.skin;
-        pos.par_iter()
-            .zip(self.reference.par_iter())
-            .any(|(p, r)| (*p - *r).length_squared() > limit)
-    }
-
     /// Builds the list for the current positions, carrying over the history of `old`.
     ///
     /// `shifts[p]` is the image shift by which particle p was wrapped since `old` was
@@ -86,6 +77,14 @@ impl NeighborList {
         pairs.par_sort_unstable();
         let n = particles.len();
         let mut states = vec![ContactState::default(); pairs.len()];
+        let radius = &particles.radius;
+        let d_eff = pairs
+            .iter()
+            .map(|p| {
+                let (a, b) = (radius[p.i as usize], radius[p.j as usize]);
+                2.0 * a * b / (a + b)
+            })
+            .collect();
         if let Some(old) = old {
             carry_history(old, cell, shifts, &pairs, &mut states);
         }
@@ -110,6 +109,7 @@ impl NeighborList {
         Self {
             pairs,
             states,
+            d_eff,
             first_start,
             by_second,
             second_start,

@@ -6,7 +6,7 @@ use rayon::prelude::*;
 use crate::contact::ContactLaw;
 use crate::forces::{Environment, PairForce, compute_forces};
 use crate::geometry::{Cell, ZRotation};
-use crate::integrator::{drift, kick};
+use crate::integrator::kick_drift;
 use crate::neighbor::NeighborList;
 use crate::particles::{Kind, Particles};
 
@@ -66,21 +66,26 @@ impl Simulation {
             rebuilds: 0,
         };
         sim.rebuild();
-        sim.evaluate_forces_with(0.0);
+        sim.evaluate_forces(0.0, 0.0);
         sim
     }
 
-    /// One velocity-Verlet step: half kick, drift, (rebuild), forces, half kick.
+    /// One velocity-Verlet step: half kick and drift, (rebuild), forces and half kick.
     pub fn step(&mut self) {
         let h = 0.5 * self.dt;
-        kick(&mut self.particles, h);
         let turn = ZRotation::new(self.env.omega * self.dt);
-        drift(&mut self.particles, self.dt, turn, self.env.omega);
-        if self.neighbors.needs_rebuild(&self.particles.pos) {
+        let moved2 = kick_drift(
+            &mut self.particles,
+            h,
+            self.dt,
+            turn,
+            self.env.omega,
+            &self.neighbors.reference,
+        );
+        if moved2 > 0.25 * self.neighbors.skin * self.neighbors.skin {
             self.rebuild();
         }
-        self.evaluate_forces_with(self.dt);
-        kick(&mut self.particles, h);
+        self.evaluate_forces(self.dt, h);
         self.time += self.dt;
         self.steps += 1;
     }
@@ -92,7 +97,8 @@ impl Simulation {
         }
     }
 
-    fn evaluate_forces_with(&mut self, dt: f64) {
+    /// Forces over a step of `dt` (0: history unchanged), then a half kick `h` (0: none).
+    fn evaluate_forces(&mut self, dt: f64, h: f64) {
         compute_forces(
             &mut self.particles,
             &mut self.neighbors,
@@ -101,13 +107,14 @@ impl Simulation {
             &self.law,
             self.env,
             dt,
+            h,
         );
     }
 
     /// Re-evaluates forces at the current state without advancing history (dt = 0 leaves
     /// the tangential springs unchanged), e.g. after loading a saved state.
     pub fn refresh_forces(&mut self) {
-        self.evaluate_forces_with(0.0);
+        self.evaluate_forces(0.0, 0.0);
     }
 
     /// Wraps particles back into the wedge (rotating their vectors) and rebuilds the
