@@ -12,7 +12,8 @@ use crate::prepare::{SettleReport, prepare_bed};
 use crate::simulation::Simulation;
 use crate::snapshot::{Snapshot, fnv1a};
 
-/// Hash of the parameters a bed depends on (kc, Ω and duration excluded).
+/// Hash of the parameters a bed depends on (kc, Ω, duration, time step of the sheared run
+/// and recording settings excluded).
 pub fn bed_key(params: &Params) -> u64 {
     let mut p = params.clone();
     p.material.kc = 0.0;
@@ -20,6 +21,7 @@ pub fn bed_key(params: &Params) -> u64 {
     p.drive.duration = 0.0;
     p.time.dt_fraction = 1.0;
     p.name = String::new();
+    p.record = Default::default();
     let text = toml::to_string(&p).expect("params serialize");
     fnv1a(text.as_bytes())
 }

@@ -4,8 +4,13 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Instant;
 
+use std::sync::Arc;
+use std::sync::atomic::AtomicBool;
+
 use anyhow::{Context, bail};
 use clap::{Parser, Subcommand};
+use indicatif::{ProgressBar, ProgressStyle};
+use signal_hook::consts::{SIGINT, SIGTERM};
 
 use shearband::bed::{BedOrigin, load_or_prepare};
 use shearband::contact::force_overlap_curve;
@@ -53,6 +58,9 @@ struct RunArgs {
     /// Restrict the force network to the height slab zmin,zmax [m] (as the seed's Fig. 8).
     #[arg(long, value_parser = parse_slab, allow_hyphen_values = true)]
     force_slab: Option<(f64, f64)>,
+    /// Continue a run from its checkpoint (parameters come from the checkpoint).
+    #[arg(long, conflicts_with_all = ["bed", "kc", "omega", "preset"])]
+    resume: Option<PathBuf>,
 }
 
 fn parse_slab(s: &str) -> Result<(f64, f64), String> {
@@ -293,22 +301,41 @@ fn dispatch(command: Command) -> anyhow::Result<()> {
     }
 }
 
-/// Loads the bed and opens the recording of a run or an interactive session.
+/// Loads the bed (or checkpoint) and opens the recording of a run or interactive session.
+/// Returns the session and the recording file, if it goes to one.
 fn open_session(args: &RunArgs) -> anyhow::Result<(Session, Option<PathBuf>)> {
-    let params = load_params(args)?;
-    let (sim, origin) = load_or_prepare(&params, args.bed.as_deref())?;
-    match &origin {
-        BedOrigin::Loaded(p) => eprintln!("loaded settled bed {}", p.display()),
-        BedOrigin::Prepared(r, p) => eprintln!(
-            "prepared bed: {} particles, settled {:.3} s simulated (KE/E_el {:.1e}), {} fixed + {} turning glued, saved to {}",
-            sim.particles.len(),
-            r.time,
-            r.ke_ratio,
-            r.glued_fixed,
-            r.glued_turning,
-            p.display()
-        ),
-    }
+    let (params, bed, checkpoint) = match &args.resume {
+        Some(path) => {
+            let snap = Snapshot::load(path)?;
+            let Some(state) = &snap.session else {
+                bail!("{} is a bed or final state, not a run checkpoint", path.display());
+            };
+            let mut params = state.params.clone();
+            if let Some(d) = args.duration {
+                params.drive.duration = d;
+            }
+            eprintln!("resuming {} at t = {:.4} s", path.display(), snap.time);
+            (params, None, Some(snap))
+        }
+        None => {
+            let params = load_params(args)?;
+            let (sim, origin) = load_or_prepare(&params, args.bed.as_deref())?;
+            match &origin {
+                BedOrigin::Loaded(p) => eprintln!("loaded settled bed {}", p.display()),
+                BedOrigin::Prepared(r, p) => eprintln!(
+                    "prepared bed: {} particles, settled {:.3} s simulated (KE/E_el {:.1e}), \
+                     {} fixed + {} turning glued, saved to {}",
+                    sim.particles.len(),
+                    r.time,
+                    r.ke_ratio,
+                    r.glued_fixed,
+                    r.glued_turning,
+                    p.display()
+                ),
+            }
+            (params, Some(sim), None)
+        }
+    };
     let (sink, file) = if args.no_record {
         (None, None)
     } else if args.spawn {
@@ -317,51 +344,108 @@ fn open_session(args: &RunArgs) -> anyhow::Result<(Session, Option<PathBuf>)> {
         (Some(Sink::Connect((!url.is_empty()).then(|| url.clone()))), None)
     } else {
         let path = args.out.clone().unwrap_or_else(|| {
-            PathBuf::from(format!("recordings/{}-kc{}.rrd", params.name, params.material.kc))
+            let stem = format!("recordings/{}-kc{}", params.name, params.material.kc);
+            match &checkpoint {
+                // Never overwrite the recording written before the interruption.
+                Some(c) => PathBuf::from(format!("{stem}-from-t{:.3}.rrd", c.time)),
+                None => PathBuf::from(format!("{stem}.rrd")),
+            }
         });
         (Some(Sink::File(path.clone())), Some(path))
     };
-    let recorder = sink
-        .map(|s| Recorder::start(s, "shearband"))
-        .transpose()?;
-    Ok((Session::new(params, sim, recorder, args.force_slab), file))
+    let recorder = sink.map(|s| Recorder::start(s, "shearband")).transpose()?;
+    let session = match (bed, checkpoint) {
+        (Some(sim), _) => Session::new(params, sim, recorder, args.force_slab),
+        (None, Some(c)) => Session::resume(c, recorder, args.force_slab)?,
+        (None, None) => unreachable!("either a bed or a checkpoint"),
+    };
+    Ok((session, file))
+}
+
+/// Output paths beside the recording (or under recordings/ without one).
+fn sibling(file: &Option<PathBuf>, session: &Session, extension: &str) -> PathBuf {
+    match file {
+        Some(f) => f.with_extension(extension),
+        None => PathBuf::from(format!(
+            "recordings/{}-kc{}.{extension}",
+            session.params.name, session.params.material.kc
+        )),
+    }
 }
 
 fn run(args: &RunArgs) -> anyhow::Result<()> {
-    let (mut session, file) = open_session(args)?;
-    let duration = session.params.drive.duration;
-    let chunks = 20;
+    let (session, file) = open_session(args)?;
+    // First Ctrl-C / SIGTERM: finish the step, flush, checkpoint, exit 130. Second: exit now.
+    let stop = Arc::new(AtomicBool::new(false));
+    for signal in [SIGINT, SIGTERM] {
+        signal_hook::flag::register_conditional_shutdown(signal, 130, Arc::clone(&stop))?;
+        signal_hook::flag::register(signal, Arc::clone(&stop))?;
+    }
+    let checkpoint = sibling(&file, &session, "ckpt");
+    let mut session = session
+        .with_checkpoints(checkpoint.clone())
+        .with_stop_flag(Arc::clone(&stop));
+    let target = (session.params.drive.duration / session.params.derived().dt).round() as u64;
+    let progress = ProgressBar::new(target.saturating_sub(session.sim.steps));
+    progress.set_style(
+        ProgressStyle::with_template(
+            "{elapsed_precise} [{bar:30}] {percent}% eta {eta} {msg}",
+        )
+        .expect("valid template")
+        .progress_chars("=> "),
+    );
+    let chunk = (target / 200).max(1);
+    let start_steps = session.sim.steps;
     let t0 = Instant::now();
-    for _ in 0..chunks {
-        session.run_for(duration / chunks as f64);
+    let mut completed = true;
+    while session.sim.steps < target {
+        let next = (session.sim.steps + chunk).min(target);
+        if !session.run_until(next)? {
+            completed = false;
+            break;
+        }
+        progress.set_position(session.sim.steps - start_steps);
+        let rate = (session.sim.steps - start_steps) as f64 * session.sim.particles.len() as f64
+            / t0.elapsed().as_secs_f64();
+        progress.set_message(format!("{} | {rate:.2e} p-steps/s", session.status()));
+    }
+    progress.finish_and_clear();
+    if !completed {
+        session.checkpoint_to(&checkpoint)?;
+        let session_time = session.sim.time;
+        session.finish()?;
         eprintln!(
-            "{} ({:.1} s wall)",
-            session.status(),
-            t0.elapsed().as_secs_f64()
+            "interrupted at t = {:.4} s: recording flushed, checkpoint {} \
+             (continue with: shearband run --resume {})",
+            session_time,
+            checkpoint.display(),
+            checkpoint.display()
         );
+        std::process::exit(130);
     }
-    let state = file.as_ref().map(|f| f.with_extension("state"));
-    if let Some(state) = &state {
-        Snapshot::of(&session.sim).save(state)?;
-    }
+    let state = sibling(&file, &session, "state");
+    Snapshot::take(&mut session.sim).save(&state)?;
     let summary = session.finish()?;
     eprintln!(
         "done: {} steps, {:.3} s simulated in {:.1} s wall ({:.2e} particle-steps/s); \
-         frames recorded {} (skipped {}); inertial number {}",
+         frames recorded {} (skipped {}); {}; inertial number {}",
         summary.steps,
         summary.simulated_time,
         summary.wall_seconds,
         summary.particle_steps as f64 / summary.wall_seconds,
         summary.frames_sent,
         summary.frames_skipped,
+        summary.band.map_or("no band fit".into(), |b| format!(
+            "band at the top: Rc = {:.2} mm, W = {:.2} mm",
+            b.rc * 1e3,
+            b.width * 1e3
+        )),
         summary.inertial_number.map_or("n/a".into(), |i| format!("{i:.2e}"))
     );
     if let Some(f) = file {
         eprintln!("recording: {}", f.display());
     }
-    if let Some(s) = state {
-        eprintln!("final state: {}", s.display());
-    }
+    eprintln!("final state: {}", state.display());
     Ok(())
 }
 

@@ -43,6 +43,8 @@ pub struct RecordSettings {
     pub profile_window: f64,
     /// Thickness of the surface layer of the profile, in mean diameters.
     pub surface_depth: f64,
+    /// A checkpoint every this many simulated seconds (0: none).
+    pub checkpoint_every: f64,
 }
 
 impl Default for RecordSettings {
@@ -53,6 +55,7 @@ impl Default for RecordSettings {
             max_force_segments: 20_000,
             profile_window: 1.0,
             surface_depth: 1.5,
+            checkpoint_every: 1.0,
         }
     }
 }
@@ -337,6 +340,13 @@ impl Params {
             if !(v.is_finite() && v > 0.0) {
                 return fail(field, v, "must be a finite number > 0");
             }
+        }
+        if !(r.checkpoint_every.is_finite() && r.checkpoint_every >= 0.0) {
+            return fail(
+                "record.checkpoint_every",
+                r.checkpoint_every,
+                "must be a finite number >= 0 (0 disables checkpoints)",
+            );
         }
         if r.force_every == 0 {
             return fail("record.force_every", 0.0, "must be >= 1");

@@ -4,8 +4,12 @@
 //! `shearband run` is a session with one segment; `shearband interactive` reads
 //! [`Control`] lines from stdin; tests drive [`Session::apply`] directly.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
+
+use anyhow::Context;
 
 use crate::measure::profile::{BandFit, SurfaceProfile};
 use crate::measure::stats::{Stats, stats};
@@ -16,7 +20,7 @@ use crate::recording::frame::{
 };
 use crate::recording::{Message, Recorder};
 use crate::simulation::Simulation;
-use crate::snapshot::Snapshot;
+use crate::snapshot::{SessionState, Snapshot};
 
 /// A command of the control channel.
 #[derive(Clone, Debug, PartialEq)]
@@ -105,9 +109,14 @@ pub struct Session {
     profile: SurfaceProfile,
     force: ForceOptions,
     segment: Option<Segment>,
-    /// Parameters changed since the current segment started.
-    dirty: bool,
+    /// A new segment starts with the next run (parameters changed, or a fresh recording).
+    new_segment: bool,
+    /// The contact law and drive must be (re)applied to the bed before the next run.
+    params_changed: bool,
     frames: u64,
+    checkpoint: Option<PathBuf>,
+    next_checkpoint: f64,
+    stop: Option<Arc<AtomicBool>>,
     started: Instant,
     last_frame: (Instant, u64),
     last_band: Option<BandFit>,
@@ -116,14 +125,57 @@ pub struct Session {
 
 impl Session {
     /// Takes a settled bed; sends the static scene to the recorder.
-    pub fn new(params: Params, bed: Simulation, recorder: Option<Recorder>, slab: Option<(f64, f64)>) -> Self {
+    pub fn new(
+        params: Params,
+        bed: Simulation,
+        recorder: Option<Recorder>,
+        slab: Option<(f64, f64)>,
+    ) -> Self {
         let d = params.derived();
         let mean_d = 2.0 * d.mean_radius;
-        let mut sim = bed;
-        start_shear(&mut sim, &params);
         let frame_dt = 1.0 / params.record.frames_per_second;
         let window = (params.record.profile_window / frame_dt).round().max(1.0) as usize;
-        let profile = SurfaceProfile::new(&sim, mean_d, params.record.surface_depth * mean_d, window);
+        let profile =
+            SurfaceProfile::new(&bed, mean_d, params.record.surface_depth * mean_d, window);
+        let next_checkpoint = bed.time + params.record.checkpoint_every;
+        Self::assemble(params, bed, recorder, slab, profile, 0, next_checkpoint, true)
+    }
+
+    /// Continues from a checkpoint written by [`Session::checkpoint`], bit for bit.
+    pub fn resume(
+        checkpoint: Snapshot,
+        recorder: Option<Recorder>,
+        slab: Option<(f64, f64)>,
+    ) -> anyhow::Result<Self> {
+        let mut checkpoint = checkpoint;
+        let state = checkpoint
+            .session
+            .take()
+            .context("this state file is a bed or final state, not a run checkpoint")?;
+        let sim = checkpoint.into_simulation();
+        Ok(Self::assemble(
+            state.params,
+            sim,
+            recorder,
+            slab,
+            state.profile,
+            state.frames,
+            state.next_checkpoint,
+            false,
+        ))
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn assemble(
+        params: Params,
+        sim: Simulation,
+        recorder: Option<Recorder>,
+        slab: Option<(f64, f64)>,
+        profile: SurfaceProfile,
+        frames: u64,
+        next_checkpoint: f64,
+        params_changed: bool,
+    ) -> Self {
         if let Some(r) = &recorder {
             r.send(Message::Scene(Box::new(scene(&sim, bed_height(&sim.particles)))));
         }
@@ -139,13 +191,48 @@ impl Session {
             profile,
             force,
             segment: None,
-            dirty: true,
-            frames: 0,
+            new_segment: true,
+            params_changed,
+            frames,
+            checkpoint: None,
+            next_checkpoint,
+            stop: None,
             started: Instant::now(),
             last_frame: (Instant::now(), 0),
             last_band: None,
             last_stats: Stats::default(),
         }
+    }
+
+    /// Writes periodic checkpoints (every `record.checkpoint_every` simulated seconds) to
+    /// `path`, replacing the previous one atomically.
+    pub fn with_checkpoints(mut self, path: PathBuf) -> Self {
+        self.checkpoint = Some(path);
+        self
+    }
+
+    /// Stops a run after the current step once `flag` is set (by a signal handler).
+    pub fn with_stop_flag(mut self, flag: Arc<AtomicBool>) -> Self {
+        self.stop = Some(flag);
+        self
+    }
+
+    /// Writes a checkpoint to `path` (see [`Snapshot::take`] for why it rebuilds first).
+    pub fn checkpoint_to(&mut self, path: &Path) -> anyhow::Result<()> {
+        let mut snap = Snapshot::take(&mut self.sim);
+        snap.session = Some(SessionState {
+            params: self.params.clone(),
+            profile: self.profile.clone(),
+            frames: self.frames,
+            next_checkpoint: self.next_checkpoint,
+        });
+        snap.save(path)
+            .with_context(|| format!("writing checkpoint {}", path.display()))
+    }
+
+    /// Path of the periodic checkpoints, if any.
+    pub fn checkpoint_path(&self) -> Option<&Path> {
+        self.checkpoint.as_deref()
     }
 
     /// Applies one control command; Ok carries the one-line reply. Errors change nothing.
@@ -156,7 +243,8 @@ impl Session {
                 p.material.kc = kc;
                 p.validate().map_err(|e| e.to_string())?;
                 self.params = p;
-                self.dirty = true;
+                self.params_changed = true;
+                self.new_segment = true;
                 Ok(format!("kc = {kc} N/m from the next run"))
             }
             Control::SetOmega(omega) => {
@@ -164,16 +252,17 @@ impl Session {
                 p.drive.omega = omega;
                 p.validate().map_err(|e| e.to_string())?;
                 self.params = p;
-                self.dirty = true;
+                self.params_changed = true;
+                self.new_segment = true;
                 Ok(format!("omega = {omega} rev/s from the next run"))
             }
             Control::Run(t) => {
-                self.run_for(t);
+                self.run_for(t).map_err(|e| format!("{e:#}"))?;
                 Ok(self.status())
             }
             Control::Status => Ok(self.status()),
             Control::Save(path) => {
-                Snapshot::of(&self.sim)
+                Snapshot::take(&mut self.sim)
                     .save(&path)
                     .map_err(|e| format!("save {}: {e}", path.display()))?;
                 Ok(format!("saved state at t = {:.4} s to {}", self.sim.time, path.display()))
@@ -203,8 +292,11 @@ impl Session {
     }
 
     fn begin_segment(&mut self) {
-        start_shear(&mut self.sim, &self.params);
-        self.profile.clear();
+        if self.params_changed {
+            start_shear(&mut self.sim, &self.params);
+            self.profile.clear();
+            self.params_changed = false;
+        }
         self.capture = FrameCapture::default();
         let p = &self.params;
         let d = p.derived();
@@ -242,23 +334,45 @@ impl Session {
             r.send(Message::Segment(Box::new(segment.clone())));
         }
         self.segment = Some(segment);
-        self.dirty = false;
+        self.new_segment = false;
     }
 
-    /// Shears for `duration` simulated seconds, logging a frame every 1/frames_per_second.
-    pub fn run_for(&mut self, duration: f64) {
-        if self.dirty {
+    /// Shears for `duration` simulated seconds; see [`Session::run_until`].
+    pub fn run_for(&mut self, duration: f64) -> anyhow::Result<bool> {
+        let dt = self.params.derived().dt;
+        let target = self.sim.steps + (duration / dt).round().max(1.0) as u64;
+        self.run_until(target)
+    }
+
+    /// Shears up to step `target` (steps count from the start of shear), logging a frame
+    /// every 1/frames_per_second and writing the periodic checkpoints. Returns false if the
+    /// stop flag ended the run early (after a complete step).
+    pub fn run_until(&mut self, target: u64) -> anyhow::Result<bool> {
+        if self.new_segment || self.params_changed {
             self.begin_segment();
         }
         let dt = self.sim.dt;
-        let steps = (duration / dt).round().max(1.0) as u64;
         let every = ((1.0 / self.params.record.frames_per_second) / dt).round().max(1.0) as u64;
-        for _ in 0..steps {
+        let checkpoint_every = self.params.record.checkpoint_every;
+        while self.sim.steps < target {
+            if self.stop.as_ref().is_some_and(|f| f.load(Ordering::Relaxed)) {
+                return Ok(false);
+            }
             self.sim.step();
             if self.sim.steps % every == 0 {
                 self.frame();
             }
+            if checkpoint_every > 0.0 && self.sim.time >= self.next_checkpoint - 0.5 * dt {
+                self.next_checkpoint += checkpoint_every;
+                // The rebuild happens with or without a file, so that writing checkpoints
+                // never changes a trajectory.
+                match self.checkpoint.clone() {
+                    Some(path) => self.checkpoint_to(&path)?,
+                    None => self.sim.rebuild(),
+                }
+            }
         }
+        Ok(true)
     }
 
     /// Measures and, if recording, sends a frame.

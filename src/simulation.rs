@@ -70,6 +70,38 @@ impl Simulation {
         sim
     }
 
+    /// A simulation from a saved state: wraps and builds the neighbour list, restores the
+    /// contact history and keeps the saved forces (nothing is re-evaluated).
+    pub fn from_saved(
+        cell: Cell,
+        law: ContactLaw,
+        particles: Particles,
+        env: Environment,
+        dt: f64,
+        skin: f64,
+        contacts: &[(crate::neighbor::Pair, crate::contact::ContactState)],
+    ) -> Self {
+        let mut sim = Self {
+            cell,
+            law,
+            particles,
+            neighbors: NeighborList {
+                skin,
+                ..NeighborList::default()
+            },
+            pair_forces: Vec::new(),
+            env,
+            dt,
+            time: 0.0,
+            steps: 0,
+            rebuilds: 0,
+        };
+        sim.rebuild();
+        sim.neighbors.restore(contacts);
+        sim.recompute_pair_records();
+        sim
+    }
+
     /// One velocity-Verlet step: half kick and drift, (rebuild), forces and half kick.
     pub fn step(&mut self) {
         let h = 0.5 * self.dt;
@@ -111,10 +143,27 @@ impl Simulation {
         );
     }
 
-    /// Re-evaluates forces at the current state without advancing history (dt = 0 leaves
-    /// the tangential springs unchanged), e.g. after loading a saved state.
+    /// Re-evaluates forces at the current state without advancing time (dt = 0 adds no
+    /// tangential slip), e.g. after the contact law changed.
     pub fn refresh_forces(&mut self) {
         self.evaluate_forces(0.0, 0.0);
+    }
+
+    /// Recomputes the per-pair records (for measurement) on scratch copies of the state, so
+    /// the contact history and the particles' forces stay bit-for-bit as they are.
+    pub fn recompute_pair_records(&mut self) {
+        let mut particles = self.particles.clone();
+        let mut neighbors = self.neighbors.clone();
+        compute_forces(
+            &mut particles,
+            &mut neighbors,
+            &mut self.pair_forces,
+            &self.cell,
+            &self.law,
+            self.env,
+            0.0,
+            0.0,
+        );
     }
 
     /// Wraps particles back into the wedge (rotating their vectors) and rebuilds the

@@ -12,7 +12,9 @@ use serde::{Deserialize, Serialize};
 use crate::contact::{ContactLaw, ContactState};
 use crate::forces::Environment;
 use crate::geometry::Cell;
+use crate::measure::profile::SurfaceProfile;
 use crate::neighbor::Pair;
+use crate::params::Params;
 use crate::particles::Particles;
 use crate::simulation::Simulation;
 
@@ -58,13 +60,38 @@ pub struct Snapshot {
     pub dt: f64,
     pub time: f64,
     pub steps: u64,
+    pub rebuilds: u64,
     pub skin: f64,
     pub particles: Particles,
     /// Contacts with history (pair, δmax, tangential spring).
     pub contacts: Vec<(Pair, ContactState)>,
+    /// Present in checkpoints of a run: what the session needs to continue exactly.
+    pub session: Option<SessionState>,
+}
+
+/// The part of a checkpoint that belongs to the run rather than to the particles.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SessionState {
+    /// The run's parameters (with any command-line overrides).
+    pub params: Params,
+    /// The accumulated surface-profile window.
+    pub profile: SurfaceProfile,
+    /// Frames taken so far (the force network goes into every n-th).
+    pub frames: u64,
+    /// Simulated time of the next periodic checkpoint [s].
+    pub next_checkpoint: f64,
 }
 
 impl Snapshot {
+    /// Rebuilds the neighbour list (wrapping particles into the wedge) and takes the state:
+    /// a run that continues from here and one restored from the snapshot then follow the
+    /// same rebuild schedule and stay bit-identical.
+    pub fn take(sim: &mut Simulation) -> Self {
+        sim.rebuild();
+        Self::of(sim)
+    }
+
+    /// The state as it is (see [`Snapshot::take`] for exact continuation).
     pub fn of(sim: &Simulation) -> Self {
         Self {
             cell: sim.cell.clone(),
@@ -73,27 +100,30 @@ impl Snapshot {
             dt: sim.dt,
             time: sim.time,
             steps: sim.steps,
+            rebuilds: sim.rebuilds,
             skin: sim.neighbors.skin,
             particles: sim.particles.clone(),
             contacts: sim.neighbors.active_contacts(),
+            session: None,
         }
     }
 
-    /// Rebuilds the simulation: fresh neighbour list with the saved history restored.
+    /// Rebuilds the simulation: a fresh neighbour list with the saved history restored.
+    /// Forces and histories are taken as saved, not re-evaluated, so a run continued from
+    /// a snapshot made by [`Snapshot::take`] is bit-identical to the uninterrupted run.
     pub fn into_simulation(self) -> Simulation {
-        let mut sim = Simulation::new(
+        let mut sim = Simulation::from_saved(
             self.cell,
             self.law,
             self.particles,
             self.env,
             self.dt,
             self.skin,
+            &self.contacts,
         );
-        sim.neighbors.restore(&self.contacts);
         sim.time = self.time;
         sim.steps = self.steps;
-        // Forces of the restored history (Simulation::new evaluated them without it).
-        sim.refresh_forces();
+        sim.rebuilds = self.rebuilds;
         sim
     }
 

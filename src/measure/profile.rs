@@ -12,7 +12,7 @@ use crate::particles::Kind;
 use crate::simulation::Simulation;
 
 /// One snapshot's per-bin sums.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 struct Sums {
     omega: Vec<f64>,
     omega2: Vec<f64>,
@@ -20,7 +20,7 @@ struct Sums {
 }
 
 /// Sliding-window average of the surface profile.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct SurfaceProfile {
     r_min: f64,
     bin_width: f64,
