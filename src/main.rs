@@ -32,13 +32,13 @@ struct RunArgs {
     #[arg(long, default_value = "teaching")]
     preset: String,
     /// Adhesion stiffness kc [N/m, paper units]; overrides the preset.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     kc: Option<f64>,
     /// Rotation rate Ω [revolutions/s]; overrides the preset.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     omega: Option<f64>,
     /// Sheared simulated time [s]; overrides the preset.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     duration: Option<f64>,
     /// Settled bed to start from (prepared and cached under recordings/beds/ if absent).
     #[arg(long)]
@@ -166,6 +166,9 @@ fn load_params(args: &RunArgs) -> anyhow::Result<Params> {
         params.drive.duration = duration;
     }
     params.validate()?;
+    for w in params.warnings() {
+        eprintln!("warning: {w}");
+    }
     Ok(params)
 }
 
@@ -296,6 +299,24 @@ fn dispatch(command: Command) -> anyhow::Result<()> {
                 steps * d.particle_count as f64,
                 params.drive.duration
             );
+            let (mean_force, inertial) = params.estimates();
+            println!(
+                "estimates: mean contact force near the bottom {mean_force:.3e} N, \
+                 inertial number at the top of the band {inertial:.1e}"
+            );
+            let bo: Vec<String> = [0.0, 5.0, 10.0, 25.0, 33.0, 50.0, 75.0, 100.0, 200.0]
+                .iter()
+                .map(|&kc| {
+                    let mut p = params.clone();
+                    p.material.kc = kc;
+                    let law = p.law();
+                    format!("{kc}:{:.2}", shearband::measure::stats::global_bond_number(&law, d.mean_radius, mean_force))
+                })
+                .collect();
+            println!("Bond number estimate per kc (eq. 4): {}", bo.join(" "));
+            for w in params.warnings() {
+                println!("warning: {w}");
+            }
             Ok(())
         }
     }

@@ -237,7 +237,7 @@ impl Params {
     pub fn from_toml(text: &str, path: &Path) -> Result<Self, PresetError> {
         let params: Params = toml::from_str(text).map_err(|e| PresetError::Parse {
             path: path.to_path_buf(),
-            message: e.to_string(),
+            message: with_suggestion(&e.to_string()),
         })?;
         params
             .validate()
@@ -473,6 +473,64 @@ impl Params {
             omega_rad: 2.0 * std::f64::consts::PI * self.drive.omega,
             particle_count: count.max(1),
         }
+    }
+}
+
+/// Adds "did you mean `x`?" to toml's "unknown field `y`, expected one of ..." errors.
+fn with_suggestion(message: &str) -> String {
+    let Some(rest) = message.split("unknown field `").nth(1) else {
+        return message.to_string();
+    };
+    let Some((unknown, expected)) = rest.split_once('`') else {
+        return message.to_string();
+    };
+    let best = expected
+        .split('`')
+        .skip(1)
+        .step_by(2)
+        .map(|candidate| (strsim::levenshtein(unknown, candidate), candidate))
+        .min();
+    match best {
+        Some((_, candidate)) => {
+            format!("{}\nunknown key `{unknown}`: did you mean `{candidate}`?", message.trim_end())
+        }
+        None => message.to_string(),
+    }
+}
+
+impl Params {
+    /// Conditions that are allowed but change the physics, as the seed explains.
+    pub fn warnings(&self) -> Vec<String> {
+        let c = &self.cell;
+        let mut w = Vec::new();
+        let ratio = c.fill_height / c.split_radius;
+        if ratio >= 0.5 {
+            w.push(format!(
+                "cell.fill_height / cell.split_radius = {ratio:.2} >= 0.5: the shear band may \
+                 not reach the free surface and may hit the inner cylinder (the seed keeps H/Rs < 0.5)"
+            ));
+        }
+        w
+    }
+
+    /// A priori estimates for `shearband check`: mean contact force near the bottom (eq. 8
+    /// with C = 6, g2 = 1, φ = packing fraction) [N], and the inertial number in the top band
+    /// with W ≈ 5.3 mean diameters (the paper's W_top/⟨d⟩).
+    pub fn estimates(&self) -> (f64, f64) {
+        let d = self.derived();
+        let phi = self.prepare.packing_fraction;
+        let g = self.drive.gravity;
+        let diameter = 2.0 * d.mean_radius;
+        let (a_min, a_max) = (d.min_radius, d.max_radius);
+        let mean_a2 = (a_max.powi(3) - a_min.powi(3)) / (3.0 * (a_max - a_min).max(1e-300));
+        let mean_a2 = if a_max > a_min { mean_a2 } else { a_min * a_min };
+        let p_bottom = d.density * phi * g * (self.cell.fill_height - 2.0 * diameter).max(0.0);
+        let mean_force = 4.0 * std::f64::consts::PI * mean_a2 * p_bottom / (phi * 6.0);
+        let width = 5.3 * diameter;
+        let strain_rate = self.cell.split_radius * d.omega_rad / (std::f64::consts::PI.sqrt() * width);
+        let p_top = d.density * phi * g * self.record.surface_depth * diameter;
+        let inertial = strain_rate * diameter / (p_top / d.density).sqrt();
+        (mean_force, inertial)
     }
 }
 
