@@ -38,8 +38,13 @@ pub enum BedOrigin {
 }
 
 /// Loads the bed at `path` (or the preset's cached bed), preparing and saving it if absent.
-pub fn load_or_prepare(params: &Params, path: Option<&Path>) -> anyhow::Result<(Simulation, BedOrigin)> {
-    let path = path.map(Path::to_path_buf).unwrap_or_else(|| default_bed_path(params));
+pub fn load_or_prepare(
+    params: &Params,
+    path: Option<&Path>,
+) -> anyhow::Result<(Simulation, BedOrigin)> {
+    let path = path
+        .map(Path::to_path_buf)
+        .unwrap_or_else(|| default_bed_path(params));
     if path.exists() {
         let snap = Snapshot::load(&path)?;
         return Ok((snap.into_simulation(), BedOrigin::Loaded(path)));

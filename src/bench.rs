@@ -27,7 +27,13 @@ impl BenchResult {
 
 /// Times `steps` sheared steps of a copy of `bed` (with the run parameters of `params`)
 /// on a pool of `threads` threads, after `warmup` untimed steps.
-pub fn run(bed: &Simulation, params: &Params, threads: usize, warmup: u64, steps: u64) -> BenchResult {
+pub fn run(
+    bed: &Simulation,
+    params: &Params,
+    threads: usize,
+    warmup: u64,
+    steps: u64,
+) -> BenchResult {
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()

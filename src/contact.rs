@@ -226,7 +226,11 @@ pub fn force_overlap_curve(
 ) -> Vec<(f64, f64)> {
     let d_eff = radius; // 2·a·a/(a+a)
     let ds = law.delta_star(d_eff);
-    let scale = if ds.is_finite() { ds } else { law.phi_f * d_eff };
+    let scale = if ds.is_finite() {
+        ds
+    } else {
+        law.phi_f * d_eff
+    };
     let mut state = ContactState::default();
     let mut out = Vec::new();
     let mut push = |x: f64, out: &mut Vec<(f64, f64)>| {
@@ -278,7 +282,11 @@ mod tests {
         for i in 1..=10 {
             let d = ds * i as f64 / 10.0;
             let f = law.hysteretic_force(d, ds, &mut dm);
-            assert!((f - 100.0 * d).abs() < 1e-12, "f = {f}, k1 δ = {}", 100.0 * d);
+            assert!(
+                (f - 100.0 * d).abs() < 1e-12,
+                "f = {f}, k1 δ = {}",
+                100.0 * d
+            );
             assert_eq!(dm, d);
         }
     }
@@ -385,7 +393,11 @@ mod tests {
                     continue;
                 }
                 let bound = (500.0 + kc) * (d1 - d0).abs() * (1.0 + 1e-9) + 1e-15;
-                assert!((f1 - f0).abs() <= bound, "kc {kc}: jump {} at δ={d0}", f1 - f0);
+                assert!(
+                    (f1 - f0).abs() <= bound,
+                    "kc {kc}: jump {} at δ={d0}",
+                    f1 - f0
+                );
             }
         }
     }

@@ -10,8 +10,8 @@ use rayon::prelude::*;
 
 use crate::contact::{ContactForce, ContactKinematics, ContactLaw, ContactState};
 use crate::geometry::{Cell, Wall};
-use crate::neighbor::{NeighborList, Pair};
 use crate::integrator::half_kick;
+use crate::neighbor::{NeighborList, Pair};
 use crate::particles::{Kind, Particles};
 
 /// What one pair contributes, in the frame of particle i. Kept small (64 bytes): it is
@@ -74,8 +74,8 @@ fn pair_force(
     let arm_j = aj - 0.5 * overlap;
     let vj = rot.apply(particles.vel[j]);
     let wj = rot.apply(particles.ang_vel[j]);
-    let relative_velocity = particles.vel[i] - arm_i * particles.ang_vel[i].cross(n)
-        - (vj + arm_j * wj.cross(n));
+    let relative_velocity =
+        particles.vel[i] - arm_i * particles.ang_vel[i].cross(n) - (vj + arm_j * wj.cross(n));
     let kin = ContactKinematics {
         normal: n,
         overlap,
@@ -198,8 +198,8 @@ pub fn compute_forces(
                     tp -= (a - 0.5 * o.overlap) * o.n_cross_ft;
                 }
             }
-            let second = &list.by_second
-                [list.second_start[p] as usize..list.second_start[p + 1] as usize];
+            let second =
+                &list.by_second[list.second_start[p] as usize..list.second_start[p + 1] as usize];
             for &k in second {
                 let o = &pair_out[k as usize];
                 if o.overlap > 0.0 {

@@ -101,7 +101,11 @@ impl Cell {
     /// Azimuth in [0, 2π).
     pub fn azimuth(p: DVec3) -> f64 {
         let t = p.y.atan2(p.x);
-        if t < 0.0 { t + std::f64::consts::TAU } else { t }
+        if t < 0.0 {
+            t + std::f64::consts::TAU
+        } else {
+            t
+        }
     }
 
     /// The image shift that brings `p` back into [0, Θ): -1 above the upper plane,
@@ -123,12 +127,20 @@ impl Cell {
     /// Distance from `p` to the half-plane θ = `angle` bounded by the z axis.
     pub fn distance_to_plane(p: DVec3, angle: f64) -> f64 {
         let q = ZRotation::new(-angle).apply(p);
-        if q.x > 0.0 { q.y.abs() } else { q.truncate().length() }
+        if q.x > 0.0 {
+            q.y.abs()
+        } else {
+            q.truncate().length()
+        }
     }
 
     /// Distance from `p` to the lower periodic plane θ = 0.
     pub fn distance_to_lower_plane(p: DVec3) -> f64 {
-        if p.x > 0.0 { p.y.abs() } else { p.truncate().length() }
+        if p.x > 0.0 {
+            p.y.abs()
+        } else {
+            p.truncate().length()
+        }
     }
 
     /// Overlap and unit normal (pointing into the cell) of a sphere at `p` with radius `a`
@@ -197,7 +209,11 @@ mod tests {
     fn wrap_shift_brings_points_back() {
         let cell = Cell::new(0.01, 0.05, 0.1, 30f64.to_radians());
         for deg in [-10.0f64, -0.1, 0.0, 15.0, 29.9, 30.1, 45.0] {
-            let p = DVec3::new(0.05 * deg.to_radians().cos(), 0.05 * deg.to_radians().sin(), 0.0);
+            let p = DVec3::new(
+                0.05 * deg.to_radians().cos(),
+                0.05 * deg.to_radians().sin(),
+                0.0,
+            );
             let k = cell.wrap_shift(p);
             let t = Cell::azimuth(cell.image(k).apply(p));
             assert!(t < cell.opening + 1e-12, "{deg}° -> {}", t.to_degrees());
@@ -208,7 +224,10 @@ mod tests {
     fn outer_wall_and_outer_bottom_turn_rigidly() {
         let cell = Cell::new(0.01, 0.05, 0.1, 1.0);
         let c = DVec3::new(0.0, 0.08, 0.0);
-        assert_eq!(cell.wall_velocity(Wall::Bottom, c, 2.0), DVec3::new(-0.16, 0.0, 0.0));
+        assert_eq!(
+            cell.wall_velocity(Wall::Bottom, c, 2.0),
+            DVec3::new(-0.16, 0.0, 0.0)
+        );
         assert_eq!(
             cell.wall_velocity(Wall::Bottom, DVec3::new(0.0, 0.03, 0.0), 2.0),
             DVec3::ZERO

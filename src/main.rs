@@ -20,7 +20,11 @@ use shearband::session::{Control, Session};
 use shearband::snapshot::Snapshot;
 
 #[derive(Parser)]
-#[command(name = "shearband", version, about = "Cohesive split-bottom ring shear cell (DEM)")]
+#[command(
+    name = "shearband",
+    version,
+    about = "Cohesive split-bottom ring shear cell (DEM)"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -68,8 +72,14 @@ fn parse_slab(s: &str) -> Result<(f64, f64), String> {
     let [a, b] = parts.as_slice() else {
         return Err(format!("{s:?}: expected zmin,zmax in metres"));
     };
-    let a: f64 = a.trim().parse().map_err(|_| format!("{a:?} is not a number"))?;
-    let b: f64 = b.trim().parse().map_err(|_| format!("{b:?} is not a number"))?;
+    let a: f64 = a
+        .trim()
+        .parse()
+        .map_err(|_| format!("{a:?} is not a number"))?;
+    let b: f64 = b
+        .trim()
+        .parse()
+        .map_err(|_| format!("{b:?} is not a number"))?;
     if !(a.is_finite() && b.is_finite() && a < b) {
         return Err(format!("{s:?}: need finite zmin < zmax"));
     }
@@ -146,8 +156,10 @@ fn main() -> ExitCode {
             eprintln!("error: {e:#}");
             let bad_input = e.chain().any(|c| {
                 c.downcast_ref::<shearband::params::PresetError>().is_some()
-                    || c.downcast_ref::<shearband::params::InvalidField>().is_some()
-                    || c.downcast_ref::<shearband::snapshot::SnapshotError>().is_some()
+                    || c.downcast_ref::<shearband::params::InvalidField>()
+                        .is_some()
+                    || c.downcast_ref::<shearband::snapshot::SnapshotError>()
+                        .is_some()
             });
             ExitCode::from(if bad_input { 2 } else { 1 })
         }
@@ -191,7 +203,11 @@ fn dispatch(command: Command) -> anyhow::Result<()> {
                 t0.elapsed().as_secs_f64(),
                 report.time,
                 report.ke_ratio,
-                if report.converged { "" } else { " (NOT converged)" },
+                if report.converged {
+                    ""
+                } else {
+                    " (NOT converged)"
+                },
                 report.bed_height,
                 path.display()
             );
@@ -214,8 +230,7 @@ fn dispatch(command: Command) -> anyhow::Result<()> {
             if points.len() < 2 {
                 bail!("--path needs at least two turning points");
             }
-            if !(k1 > 0.0 && kp >= k1 && kc >= 0.0 && phi_f > 0.0 && phi_f <= 1.0 && radius > 0.0)
-            {
+            if !(k1 > 0.0 && kp >= k1 && kc >= 0.0 && phi_f > 0.0 && phi_f <= 1.0 && radius > 0.0) {
                 bail!(
                     "need k1 > 0, kp >= k1, kc >= 0, 0 < phi-f <= 1, radius > 0 \
                      (got k1={k1}, kp={kp}, kc={kc}, phi-f={phi_f}, radius={radius})"
@@ -310,7 +325,14 @@ fn dispatch(command: Command) -> anyhow::Result<()> {
                     let mut p = params.clone();
                     p.material.kc = kc;
                     let law = p.law();
-                    format!("{kc}:{:.2}", shearband::measure::stats::global_bond_number(&law, d.mean_radius, mean_force))
+                    format!(
+                        "{kc}:{:.2}",
+                        shearband::measure::stats::global_bond_number(
+                            &law,
+                            d.mean_radius,
+                            mean_force
+                        )
+                    )
                 })
                 .collect();
             println!("Bond number estimate per kc (eq. 4): {}", bo.join(" "));
@@ -329,7 +351,10 @@ fn open_session(args: &RunArgs) -> anyhow::Result<(Session, Option<PathBuf>)> {
         Some(path) => {
             let snap = Snapshot::load(path)?;
             let Some(state) = &snap.session else {
-                bail!("{} is a bed or final state, not a run checkpoint", path.display());
+                bail!(
+                    "{} is a bed or final state, not a run checkpoint",
+                    path.display()
+                );
             };
             let mut params = state.params.clone();
             if let Some(d) = args.duration {
@@ -362,7 +387,10 @@ fn open_session(args: &RunArgs) -> anyhow::Result<(Session, Option<PathBuf>)> {
     } else if args.spawn {
         (Some(Sink::Spawn), None)
     } else if let Some(url) = &args.connect {
-        (Some(Sink::Connect((!url.is_empty()).then(|| url.clone()))), None)
+        (
+            Some(Sink::Connect((!url.is_empty()).then(|| url.clone()))),
+            None,
+        )
     } else {
         let path = args.out.clone().unwrap_or_else(|| {
             let stem = format!("recordings/{}-kc{}", params.name, params.material.kc);
@@ -409,11 +437,9 @@ fn run(args: &RunArgs) -> anyhow::Result<()> {
     let target = (session.params.drive.duration / session.params.derived().dt).round() as u64;
     let progress = ProgressBar::new(target.saturating_sub(session.sim.steps));
     progress.set_style(
-        ProgressStyle::with_template(
-            "{elapsed_precise} [{bar:30}] {percent}% eta {eta} {msg}",
-        )
-        .expect("valid template")
-        .progress_chars("=> "),
+        ProgressStyle::with_template("{elapsed_precise} [{bar:30}] {percent}% eta {eta} {msg}")
+            .expect("valid template")
+            .progress_chars("=> "),
     );
     let chunk = (target / 200).max(1);
     let start_steps = session.sim.steps;
@@ -461,7 +487,9 @@ fn run(args: &RunArgs) -> anyhow::Result<()> {
             b.rc * 1e3,
             b.width * 1e3
         )),
-        summary.inertial_number.map_or("n/a".into(), |i| format!("{i:.2e}"))
+        summary
+            .inertial_number
+            .map_or("n/a".into(), |i| format!("{i:.2e}"))
     );
     if let Some(f) = file {
         eprintln!("recording: {}", f.display());

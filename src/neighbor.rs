@@ -317,7 +317,11 @@ fn carry_history(
 /// All interacting pairs within reach by testing every pair and image: the oracle for tests.
 pub fn brute_force_pairs(particles: &Particles, cell: &Cell, skin: f64) -> Vec<Pair> {
     let n = particles.len();
-    let images: &[i8] = if cell.is_periodic() { &[-1, 0, 1] } else { &[0] };
+    let images: &[i8] = if cell.is_periodic() {
+        &[-1, 0, 1]
+    } else {
+        &[0]
+    };
     let mut out = Vec::new();
     for i in 0..n {
         for j in i + 1..n {

@@ -266,7 +266,10 @@ impl Params {
             ("cell.inner_radius", c.inner_radius),
             ("cell.fill_height", c.fill_height),
             ("time.dt_fraction", self.time.dt_fraction),
-            ("prepare.settle_dt_fraction", self.prepare.settle_dt_fraction),
+            (
+                "prepare.settle_dt_fraction",
+                self.prepare.settle_dt_fraction,
+            ),
             ("prepare.max_settle_time", self.prepare.max_settle_time),
         ];
         for (field, v) in positive {
@@ -454,10 +457,8 @@ impl Params {
         let dt = t_c / self.time.dt_fraction;
         let opening = self.cell.opening_angle_deg.to_radians();
         let c = &self.cell;
-        let volume = 0.5
-            * opening
-            * (c.outer_radius.powi(2) - c.inner_radius.powi(2))
-            * c.fill_height;
+        let volume =
+            0.5 * opening * (c.outer_radius.powi(2) - c.inner_radius.powi(2)) * c.fill_height;
         let particle_volume = 4.0 / 3.0 * std::f64::consts::PI * mean_cube(a_min, a_max);
         let count = (self.prepare.packing_fraction * volume / particle_volume).round() as usize;
         Derived {
@@ -492,7 +493,10 @@ fn with_suggestion(message: &str) -> String {
         .min();
     match best {
         Some((_, candidate)) => {
-            format!("{}\nunknown key `{unknown}`: did you mean `{candidate}`?", message.trim_end())
+            format!(
+                "{}\nunknown key `{unknown}`: did you mean `{candidate}`?",
+                message.trim_end()
+            )
         }
         None => message.to_string(),
     }
@@ -523,11 +527,16 @@ impl Params {
         let diameter = 2.0 * d.mean_radius;
         let (a_min, a_max) = (d.min_radius, d.max_radius);
         let mean_a2 = (a_max.powi(3) - a_min.powi(3)) / (3.0 * (a_max - a_min).max(1e-300));
-        let mean_a2 = if a_max > a_min { mean_a2 } else { a_min * a_min };
+        let mean_a2 = if a_max > a_min {
+            mean_a2
+        } else {
+            a_min * a_min
+        };
         let p_bottom = d.density * phi * g * (self.cell.fill_height - 2.0 * diameter).max(0.0);
         let mean_force = 4.0 * std::f64::consts::PI * mean_a2 * p_bottom / (phi * 6.0);
         let width = 5.3 * diameter;
-        let strain_rate = self.cell.split_radius * d.omega_rad / (std::f64::consts::PI.sqrt() * width);
+        let strain_rate =
+            self.cell.split_radius * d.omega_rad / (std::f64::consts::PI.sqrt() * width);
         let p_top = d.density * phi * g * self.record.surface_depth * diameter;
         let inertial = strain_rate * diameter / (p_top / d.density).sqrt();
         (mean_force, inertial)

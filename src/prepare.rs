@@ -97,7 +97,11 @@ pub fn insert(params: &Params, derived: &Derived, cell: &Cell) -> Particles {
 
 /// Settles a freshly inserted bed without cohesion or rotation, with background damping
 /// and the larger settling time step, until kinetic < `settle_ke_ratio` × elastic energy.
-pub fn settle(params: &Params, derived: &Derived, particles: Particles) -> (Simulation, SettleReport) {
+pub fn settle(
+    params: &Params,
+    derived: &Derived,
+    particles: Particles,
+) -> (Simulation, SettleReport) {
     let cell = cell_of(params);
     let mut law = derived.law;
     law.kc = 0.0;
@@ -108,11 +112,7 @@ pub fn settle(params: &Params, derived: &Derived, particles: Particles) -> (Simu
     };
     let dt = derived.contact_duration / params.prepare.settle_dt_fraction;
     let skin = params.time.skin_fraction * derived.min_radius;
-    let top = particles
-        .pos
-        .iter()
-        .map(|x| x.z)
-        .fold(0.0, f64::max);
+    let top = particles.pos.iter().map(|x| x.z).fold(0.0, f64::max);
     let mut sim = Simulation::new(cell, law, particles, env, dt, skin);
     // No bed can be settled before the top particle has fallen to the bottom.
     let fall_time = (2.0 * top / params.drive.gravity.max(1e-9)).sqrt();
@@ -122,7 +122,11 @@ pub fn settle(params: &Params, derived: &Derived, particles: Particles) -> (Simu
     while sim.time < params.prepare.max_settle_time {
         sim.run_steps(chunk);
         let e = sim.energies();
-        ke_ratio = if e.elastic > 0.0 { e.kinetic / e.elastic } else { f64::INFINITY };
+        ke_ratio = if e.elastic > 0.0 {
+            e.kinetic / e.elastic
+        } else {
+            f64::INFINITY
+        };
         if sim.time > fall_time && ke_ratio < params.prepare.settle_ke_ratio {
             converged = true;
             break;

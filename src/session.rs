@@ -45,7 +45,9 @@ impl Control {
         let words: Vec<&str> = line.split_whitespace().collect();
         let number = |w: Option<&&str>, what: &str| -> Result<f64, String> {
             let w = w.ok_or_else(|| format!("{what}: missing value"))?;
-            let v: f64 = w.parse().map_err(|_| format!("{what}: {w:?} is not a number"))?;
+            let v: f64 = w
+                .parse()
+                .map_err(|_| format!("{what}: {w:?} is not a number"))?;
             if v.is_finite() {
                 Ok(v)
             } else {
@@ -138,7 +140,16 @@ impl Session {
         let profile =
             SurfaceProfile::new(&bed, mean_d, params.record.surface_depth * mean_d, window);
         let next_checkpoint = bed.time + params.record.checkpoint_every;
-        Self::assemble(params, bed, recorder, slab, profile, 0, next_checkpoint, true)
+        Self::assemble(
+            params,
+            bed,
+            recorder,
+            slab,
+            profile,
+            0,
+            next_checkpoint,
+            true,
+        )
     }
 
     /// Continues from a checkpoint written by [`Session::checkpoint`], bit for bit.
@@ -177,7 +188,10 @@ impl Session {
         params_changed: bool,
     ) -> Self {
         if let Some(r) = &recorder {
-            r.send(Message::Scene(Box::new(scene(&sim, bed_height(&sim.particles)))));
+            r.send(Message::Scene(Box::new(scene(
+                &sim,
+                bed_height(&sim.particles),
+            ))));
         }
         let force = ForceOptions {
             slab,
@@ -265,7 +279,11 @@ impl Session {
                 Snapshot::take(&mut self.sim)
                     .save(&path)
                     .map_err(|e| format!("save {}: {e}", path.display()))?;
-                Ok(format!("saved state at t = {:.4} s to {}", self.sim.time, path.display()))
+                Ok(format!(
+                    "saved state at t = {:.4} s to {}",
+                    self.sim.time,
+                    path.display()
+                ))
             }
             Control::Quit => Ok("bye".into()),
         }
@@ -352,14 +370,20 @@ impl Session {
             self.begin_segment();
         }
         let dt = self.sim.dt;
-        let every = ((1.0 / self.params.record.frames_per_second) / dt).round().max(1.0) as u64;
+        let every = ((1.0 / self.params.record.frames_per_second) / dt)
+            .round()
+            .max(1.0) as u64;
         let checkpoint_every = self.params.record.checkpoint_every;
         while self.sim.steps < target {
-            if self.stop.as_ref().is_some_and(|f| f.load(Ordering::Relaxed)) {
+            if self
+                .stop
+                .as_ref()
+                .is_some_and(|f| f.load(Ordering::Relaxed))
+            {
                 return Ok(false);
             }
             self.sim.step();
-            if self.sim.steps % every == 0 {
+            if self.sim.steps.is_multiple_of(every) {
                 self.frame();
             }
             if checkpoint_every > 0.0 && self.sim.time >= self.next_checkpoint - 0.5 * dt {
@@ -393,7 +417,7 @@ impl Session {
             / now.duration_since(t0).as_secs_f64().max(1e-9);
         self.last_frame = (now, self.sim.steps);
         let (positions, radii, azimuthal_rate) = self.capture.particles(&self.sim);
-        let forces = (self.frames % self.params.record.force_every == 0)
+        let forces = (self.frames.is_multiple_of(self.params.record.force_every))
             .then(|| force_network(&self.sim, self.force));
         let frame = Frame {
             time: self.sim.time,
@@ -423,7 +447,8 @@ impl Session {
         let omega = d.omega_rad;
         let strain_rate = b.rc * omega * 2.0 * b.a2.abs() / (std::f64::consts::PI.sqrt() * b.width);
         let depth = self.params.record.surface_depth * 2.0 * d.mean_radius;
-        let p = d.density * self.params.prepare.packing_fraction * self.params.drive.gravity * depth;
+        let p =
+            d.density * self.params.prepare.packing_fraction * self.params.drive.gravity * depth;
         Some(strain_rate * 2.0 * d.mean_radius / (p / d.density).sqrt())
     }
 
@@ -475,7 +500,8 @@ impl Summary {
             self.frames_skipped,
             self.stats.bond_number,
             self.stats.coordination,
-            self.inertial_number.map_or("n/a".into(), |i| format!("{i:.2e}"))
+            self.inertial_number
+                .map_or("n/a".into(), |i| format!("{i:.2e}"))
         )
     }
 }

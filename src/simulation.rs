@@ -263,7 +263,8 @@ impl Simulation {
         let mut ends = 0usize;
         for (pair, out) in self.neighbors.pairs.iter().zip(&self.pair_forces) {
             if out.overlap > 0.0 {
-                ends += p.is_mobile(pair.i as usize) as usize + p.is_mobile(pair.j as usize) as usize;
+                ends +=
+                    p.is_mobile(pair.i as usize) as usize + p.is_mobile(pair.j as usize) as usize;
             }
         }
         ends as f64 / p.mobile_count().max(1) as f64

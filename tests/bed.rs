@@ -23,7 +23,10 @@ fn bottom_carries_the_weight_of_the_bed() {
     let p = &sim.particles;
     let g = params.drive.gravity;
     let gap = params.prepare.glue_gap;
-    let weight: f64 = (0..p.len()).filter(|&i| p.is_mobile(i)).map(|i| p.mass[i] * g).sum();
+    let weight: f64 = (0..p.len())
+        .filter(|&i| p.is_mobile(i))
+        .map(|i| p.mass[i] * g)
+        .sum();
     // Load on the bottom: the smooth bottom's push on mobile particles, plus what mobile
     // particles press onto the particles glued to the bottom.
     let mut load = 0.0;
@@ -32,7 +35,8 @@ fn bottom_carries_the_weight_of_the_bed() {
         match p.kind[i] {
             Kind::Mobile => {
                 if let Some((overlap, _)) =
-                    sim.cell.wall_contact(shearband::geometry::Wall::Bottom, p.pos[i], p.radius[i])
+                    sim.cell
+                        .wall_contact(shearband::geometry::Wall::Bottom, p.pos[i], p.radius[i])
                 {
                     let ds = sim.law.delta_star(2.0 * p.radius[i]);
                     let dm = p.wall_contacts[i][2].delta_max;
@@ -57,7 +61,10 @@ fn bottom_carries_the_weight_of_the_bed() {
 fn same_seed_gives_the_same_trajectory_for_any_thread_count() {
     let (params, bed, _) = teaching_bed();
     let run = |threads: usize| {
-        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
         pool.install(|| {
             let mut sim = bed.clone();
             start_shear(&mut sim, params);

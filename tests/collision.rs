@@ -34,7 +34,11 @@ fn collide(law: ContactLaw, dt_fraction: f64) -> (f64, f64, f64) {
     sim.run_steps(steps);
     let v_after = (sim.particles.vel[1] - sim.particles.vel[0]).x;
     let ke1 = sim.energies().kinetic;
-    (v_after / v, ke1 / ke0, restitution(law.k1, law.gamma_n, m_red))
+    (
+        v_after / v,
+        ke1 / ke0,
+        restitution(law.k1, law.gamma_n, m_red),
+    )
 }
 
 fn linear(gamma_n: f64) -> ContactLaw {
@@ -66,7 +70,10 @@ fn restitution_matches_linear_spring_dashpot() {
 #[test]
 fn undamped_frictionless_collision_conserves_energy() {
     let (e, ke_ratio, _) = collide(linear(0.0), 2000.0);
-    assert!((ke_ratio - 1.0).abs() < 1e-6, "KE after / before = {ke_ratio}");
+    assert!(
+        (ke_ratio - 1.0).abs() < 1e-6,
+        "KE after / before = {ke_ratio}"
+    );
     assert!((e - 1.0).abs() < 1e-6);
 }
 

@@ -12,7 +12,11 @@ fn packing(seeds: &[(f64, f64, f64, f64, u8)], cell: &Cell) -> Particles {
     for &(r, t, z, a, k) in seeds {
         let r = cell.inner_radius + r * (cell.outer_radius - cell.inner_radius);
         let t = t * cell.opening;
-        p.push(DVec3::new(r * t.cos(), r * t.sin(), z * 0.02), 1e-3 + a * 1e-3, 2000.0);
+        p.push(
+            DVec3::new(r * t.cos(), r * t.sin(), z * 0.02),
+            1e-3 + a * 1e-3,
+            2000.0,
+        );
         let last = p.len() - 1;
         p.kind[last] = match k % 4 {
             0 => Kind::Fixed,

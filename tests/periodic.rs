@@ -74,5 +74,8 @@ fn crossing_the_periodic_plane_keeps_speed_and_forces_continuous() {
         wrapped |= Cell::azimuth(wedge.particles.pos[0]) < 10f64.to_radians();
     }
     assert!(wrapped, "the test pair never crossed the plane");
-    assert!(max_force > 1e-4, "the pair must stay in contact: max |F| = {max_force}");
+    assert!(
+        max_force > 1e-4,
+        "the pair must stay in contact: max |F| = {max_force}"
+    );
 }

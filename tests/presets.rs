@@ -42,49 +42,200 @@ fn malformed_presets_get_a_clear_error() {
     let set = |key: &str, value: &str| with_line(key, Some(&format!("{key} = {value}")));
     let cases: Vec<(&str, String, &[&str])> = vec![
         ("empty file", String::new(), &["missing field"]),
-        ("binary garbage", String::from_utf8_lossy(&[0u8, 159, 146, 150, 255, 1, 2]).into(), &["not valid TOML"]),
-        ("random text", "this is not toml at all".into(), &["not valid TOML"]),
-        ("missing field", with_line("kp", None), &["missing field `kp`"]),
-        ("missing section", base().replace("[drive]", "[driv]"), &["unknown field `driv`", "did you mean `drive`"]),
-        ("unknown key", base().replace("mu = 0.01", "mu = 0.01\nmuu = 1.0"), &["unknown field `muu`", "did you mean `mu`"]),
+        (
+            "binary garbage",
+            String::from_utf8_lossy(&[0u8, 159, 146, 150, 255, 1, 2]).into(),
+            &["not valid TOML"],
+        ),
+        (
+            "random text",
+            "this is not toml at all".into(),
+            &["not valid TOML"],
+        ),
+        (
+            "missing field",
+            with_line("kp", None),
+            &["missing field `kp`"],
+        ),
+        (
+            "missing section",
+            base().replace("[drive]", "[driv]"),
+            &["unknown field `driv`", "did you mean `drive`"],
+        ),
+        (
+            "unknown key",
+            base().replace("mu = 0.01", "mu = 0.01\nmuu = 1.0"),
+            &["unknown field `muu`", "did you mean `mu`"],
+        ),
         ("wrong type: string", set("k1", "\"hundred\""), &["k1"]),
         ("wrong type: array", set("kp", "[1, 2]"), &["kp"]),
         ("wrong type: seed float", set("seed", "1.5"), &["seed"]),
         ("negative k1", set("k1", "-100.0"), &["material.k1", "> 0"]),
         ("zero kp", set("kp", "0.0"), &["material.kp", "> 0"]),
-        ("kp below k1", set("kp", "50.0"), &["material.kp", ">= material.k1"]),
+        (
+            "kp below k1",
+            set("kp", "50.0"),
+            &["material.kp", ">= material.k1"],
+        ),
         ("negative kc", set("kc", "-5.0"), &["material.kc", ">= 0"]),
-        ("phi_f zero", set("phi_f", "0.0"), &["material.phi_f", "(0, 1]"]),
-        ("phi_f above one", set("phi_f", "1.5"), &["material.phi_f", "(0, 1]"]),
-        ("negative friction", set("mu", "-0.1"), &["material.mu", ">= 0"]),
-        ("negative damping", set("gamma_n", "-1.0"), &["material.gamma_n", ">= 0"]),
-        ("nan density", set("density", "nan"), &["material.density", "finite"]),
-        ("infinite density", set("density", "inf"), &["material.density", "finite"]),
-        ("negative radius", set("mean_radius", "-1e-3"), &["particles.mean_radius", "> 0"]),
-        ("radius ratio zero", set("radius_ratio", "0.0"), &["particles.radius_ratio", "(0, 1]"]),
-        ("radius ratio above one", set("radius_ratio", "2.0"), &["particles.radius_ratio", "(0, 1]"]),
-        ("scale zero", set("particle_scale", "0.0"), &["particles.particle_scale", "> 0"]),
-        ("split inside inner", set("split_radius", "0.01"), &["cell.split_radius", "> inner_radius"]),
-        ("outer inside split", set("outer_radius", "0.05"), &["cell.outer_radius", "> split_radius"]),
-        ("zero height", set("fill_height", "0.0"), &["cell.fill_height", "> 0"]),
-        ("zero angle", set("opening_angle_deg", "0.0"), &["cell.opening_angle_deg", "(0, 120]"]),
-        ("angle 200", set("opening_angle_deg", "200.0"), &["cell.opening_angle_deg", "(0, 120]"]),
-        ("angle 400", set("opening_angle_deg", "400.0"), &["cell.opening_angle_deg", "360"]),
-        ("narrow wedge", set("opening_angle_deg", "5.0"), &["cell.opening_angle_deg", "own periodic"]),
-        ("negative rotation", set("omega", "-0.1"), &["drive.omega", ">= 0"]),
-        ("negative gravity", set("gravity", "-9.81"), &["drive.gravity", ">= 0"]),
-        ("negative duration", set("duration", "-1.0"), &["drive.duration", ">= 0"]),
-        ("time step above the limit", set("dt_fraction", "3.0"), &["time.dt_fraction", "stability limit", "dt_fraction >="]),
-        ("zero dt fraction", set("dt_fraction", "0.0"), &["time.dt_fraction", "> 0"]),
-        ("negative skin", set("skin_fraction", "-0.1"), &["time.skin_fraction", ">= 0"]),
-        ("packing fraction 0.9", set("packing_fraction", "0.9"), &["prepare.packing_fraction", "(0, 0.75)"]),
-        ("ke ratio 2", set("settle_ke_ratio", "2.0"), &["prepare.settle_ke_ratio", "(0, 1)"]),
-        ("glue gap 5", set("glue_gap", "5.0"), &["prepare.glue_gap", "[0, 2]"]),
-        ("settle step too large", set("settle_dt_fraction", "2.0"), &["prepare.settle_dt_fraction", "stability limit"]),
-        ("force_every zero", format!("{}\n[record]\nforce_every = 0\n", base()), &["record.force_every", ">= 1"]),
-        ("frames_per_second zero", format!("{}\n[record]\nframes_per_second = 0.0\n", base()), &["record.frames_per_second", "> 0"]),
-        ("negative checkpoint interval", format!("{}\n[record]\ncheckpoint_every = -1.0\n", base()), &["record.checkpoint_every", ">= 0"]),
-        ("unknown record key", format!("{}\n[record]\nframes_per_secnd = 10.0\n", base()), &["unknown field `frames_per_secnd`", "did you mean `frames_per_second`"]),
+        (
+            "phi_f zero",
+            set("phi_f", "0.0"),
+            &["material.phi_f", "(0, 1]"],
+        ),
+        (
+            "phi_f above one",
+            set("phi_f", "1.5"),
+            &["material.phi_f", "(0, 1]"],
+        ),
+        (
+            "negative friction",
+            set("mu", "-0.1"),
+            &["material.mu", ">= 0"],
+        ),
+        (
+            "negative damping",
+            set("gamma_n", "-1.0"),
+            &["material.gamma_n", ">= 0"],
+        ),
+        (
+            "nan density",
+            set("density", "nan"),
+            &["material.density", "finite"],
+        ),
+        (
+            "infinite density",
+            set("density", "inf"),
+            &["material.density", "finite"],
+        ),
+        (
+            "negative radius",
+            set("mean_radius", "-1e-3"),
+            &["particles.mean_radius", "> 0"],
+        ),
+        (
+            "radius ratio zero",
+            set("radius_ratio", "0.0"),
+            &["particles.radius_ratio", "(0, 1]"],
+        ),
+        (
+            "radius ratio above one",
+            set("radius_ratio", "2.0"),
+            &["particles.radius_ratio", "(0, 1]"],
+        ),
+        (
+            "scale zero",
+            set("particle_scale", "0.0"),
+            &["particles.particle_scale", "> 0"],
+        ),
+        (
+            "split inside inner",
+            set("split_radius", "0.01"),
+            &["cell.split_radius", "> inner_radius"],
+        ),
+        (
+            "outer inside split",
+            set("outer_radius", "0.05"),
+            &["cell.outer_radius", "> split_radius"],
+        ),
+        (
+            "zero height",
+            set("fill_height", "0.0"),
+            &["cell.fill_height", "> 0"],
+        ),
+        (
+            "zero angle",
+            set("opening_angle_deg", "0.0"),
+            &["cell.opening_angle_deg", "(0, 120]"],
+        ),
+        (
+            "angle 200",
+            set("opening_angle_deg", "200.0"),
+            &["cell.opening_angle_deg", "(0, 120]"],
+        ),
+        (
+            "angle 400",
+            set("opening_angle_deg", "400.0"),
+            &["cell.opening_angle_deg", "360"],
+        ),
+        (
+            "narrow wedge",
+            set("opening_angle_deg", "5.0"),
+            &["cell.opening_angle_deg", "own periodic"],
+        ),
+        (
+            "negative rotation",
+            set("omega", "-0.1"),
+            &["drive.omega", ">= 0"],
+        ),
+        (
+            "negative gravity",
+            set("gravity", "-9.81"),
+            &["drive.gravity", ">= 0"],
+        ),
+        (
+            "negative duration",
+            set("duration", "-1.0"),
+            &["drive.duration", ">= 0"],
+        ),
+        (
+            "time step above the limit",
+            set("dt_fraction", "3.0"),
+            &["time.dt_fraction", "stability limit", "dt_fraction >="],
+        ),
+        (
+            "zero dt fraction",
+            set("dt_fraction", "0.0"),
+            &["time.dt_fraction", "> 0"],
+        ),
+        (
+            "negative skin",
+            set("skin_fraction", "-0.1"),
+            &["time.skin_fraction", ">= 0"],
+        ),
+        (
+            "packing fraction 0.9",
+            set("packing_fraction", "0.9"),
+            &["prepare.packing_fraction", "(0, 0.75)"],
+        ),
+        (
+            "ke ratio 2",
+            set("settle_ke_ratio", "2.0"),
+            &["prepare.settle_ke_ratio", "(0, 1)"],
+        ),
+        (
+            "glue gap 5",
+            set("glue_gap", "5.0"),
+            &["prepare.glue_gap", "[0, 2]"],
+        ),
+        (
+            "settle step too large",
+            set("settle_dt_fraction", "2.0"),
+            &["prepare.settle_dt_fraction", "stability limit"],
+        ),
+        (
+            "force_every zero",
+            format!("{}\n[record]\nforce_every = 0\n", base()),
+            &["record.force_every", ">= 1"],
+        ),
+        (
+            "frames_per_second zero",
+            format!("{}\n[record]\nframes_per_second = 0.0\n", base()),
+            &["record.frames_per_second", "> 0"],
+        ),
+        (
+            "negative checkpoint interval",
+            format!("{}\n[record]\ncheckpoint_every = -1.0\n", base()),
+            &["record.checkpoint_every", ">= 0"],
+        ),
+        (
+            "unknown record key",
+            format!("{}\n[record]\nframes_per_secnd = 10.0\n", base()),
+            &[
+                "unknown field `frames_per_secnd`",
+                "did you mean `frames_per_second`",
+            ],
+        ),
     ];
     assert!(cases.len() >= 30);
     for (what, text, needles) in &cases {
@@ -95,15 +246,25 @@ fn malformed_presets_get_a_clear_error() {
             Err(_) => panic!("{what}: panicked"),
         };
         for needle in *needles {
-            assert!(err.contains(needle), "{what}: error {err:?} lacks {needle:?}");
+            assert!(
+                err.contains(needle),
+                "{what}: error {err:?} lacks {needle:?}"
+            );
         }
-        assert!(err.contains("case.toml"), "{what}: error does not name the file: {err}");
+        assert!(
+            err.contains("case.toml"),
+            "{what}: error does not name the file: {err}"
+        );
     }
 }
 
 #[test]
 fn deep_fill_warns() {
-    let p = Params::from_toml(&with_line("fill_height", Some("fill_height = 0.05")), Path::new("x.toml")).unwrap();
+    let p = Params::from_toml(
+        &with_line("fill_height", Some("fill_height = 0.05")),
+        Path::new("x.toml"),
+    )
+    .unwrap();
     assert!(p.warnings().iter().any(|w| w.contains("H/Rs < 0.5")));
 }
 
@@ -120,11 +281,19 @@ fn bad_input_exits_with_code_2() {
         vec!["run", "--kc", "-3", "--no-record"],
     ] {
         let out = Command::new(bin).args(&args).output().unwrap();
-        assert_eq!(out.status.code(), Some(2), "{args:?}: {}", String::from_utf8_lossy(&out.stderr));
+        assert_eq!(
+            out.status.code(),
+            Some(2),
+            "{args:?}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
         let stderr = String::from_utf8_lossy(&out.stderr);
         assert!(stderr.contains("material.k"), "{args:?}: {stderr}");
     }
-    let out = Command::new(bin).args(["check", "teaching"]).output().unwrap();
+    let out = Command::new(bin)
+        .args(["check", "teaching"])
+        .output()
+        .unwrap();
     assert_eq!(out.status.code(), Some(0));
     assert!(String::from_utf8_lossy(&out.stdout).contains("stability limit"));
 }

@@ -84,7 +84,10 @@ pub fn fit<M: Model>(
         return None;
     }
     let weight: Vec<f64> = match sigma {
-        Some(s) => s.iter().map(|s| if *s > 0.0 { 1.0 / s } else { 0.0 }).collect(),
+        Some(s) => s
+            .iter()
+            .map(|s| if *s > 0.0 { 1.0 / s } else { 0.0 })
+            .collect(),
         None => vec![1.0; x.len()],
     };
     let problem = Problem {
@@ -145,7 +148,9 @@ pub fn fit_erf_profile(r: &[f64], w: &[f64], sigma: Option<&[f64]>) -> Option<Fi
     // Start: Rc where the profile crosses its midpoint, W a tenth of the range.
     let (lo, hi) = w
         .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
+            (a.min(v), b.max(v))
+        });
     let mid = 0.5 * (lo + hi);
     let rc0 = r
         .iter()
@@ -179,14 +184,13 @@ mod tests {
             .map(|&x| ErfProfile.value(x, &truth) + noise * (rng.random::<f64>() - 0.5) * 2.0)
             .collect();
         let f = fit_erf_profile(&r, &w, None).expect("fit converges");
-        for k in 0..4 {
+        for (k, t) in truth.iter().enumerate() {
             // Within 4 standard errors, and the errors are of the size the noise implies.
             assert!(
-                (f.params[k] - truth[k]).abs() < 4.0 * f.errors[k],
-                "param {k}: {} ± {} vs {}",
+                (f.params[k] - t).abs() < 4.0 * f.errors[k],
+                "param {k}: {} ± {} vs {t}",
                 f.params[k],
                 f.errors[k],
-                truth[k]
             );
         }
         assert!((f.params[2] - truth[2]).abs() < 1e-3);

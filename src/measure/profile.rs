@@ -63,7 +63,9 @@ impl SurfaceProfile {
     }
 
     fn bins(&self, sim: &Simulation) -> usize {
-        ((sim.cell.outer_radius - self.r_min) / self.bin_width).floor().max(1.0) as usize
+        ((sim.cell.outer_radius - self.r_min) / self.bin_width)
+            .floor()
+            .max(1.0) as usize
     }
 
     /// Adds the current state, normalised by the wall rotation Ω; no-op if Ω = 0.
@@ -147,8 +149,7 @@ impl SurfaceProfile {
 impl Profile {
     /// Fits eq. (5); None if the fit fails or the band lies outside the profile.
     pub fn fit(&self) -> Option<BandFit> {
-        let Fit { params, errors, .. } =
-            fit_erf_profile(&self.r, &self.omega, Some(&self.error))?;
+        let Fit { params, errors, .. } = fit_erf_profile(&self.r, &self.omega, Some(&self.error))?;
         let (lo, hi) = (*self.r.first()?, *self.r.last()?);
         let band = BandFit {
             a1: params[0],

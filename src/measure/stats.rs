@@ -86,7 +86,10 @@ mod tests {
         for (kc, expected) in [(5.0, 0.17), (10.0, 0.33), (25.0, 0.81), (200.0, 4.86)] {
             let bo = global_bond_number(&ContactLaw { kc, ..law }, 1.1e-3, 1.608e-3);
             // Table I's ⟨f⟩ varies slightly with kc; two digits agree.
-            assert!((bo - expected).abs() < 0.03, "kc {kc}: Bo = {bo} vs {expected}");
+            assert!(
+                (bo - expected).abs() < 0.03,
+                "kc {kc}: Bo = {bo} vs {expected}"
+            );
         }
     }
 }

@@ -95,7 +95,9 @@ impl FrameCapture {
     pub fn particles(&mut self, sim: &Simulation) -> (Vec<[f32; 3]>, Vec<f32>, Vec<f32>) {
         let p = &sim.particles;
         let opening = sim.cell.opening;
-        let mobile: Vec<usize> = (0..p.len()).filter(|&i| p.kind[i] == Kind::Mobile).collect();
+        let mobile: Vec<usize> = (0..p.len())
+            .filter(|&i| p.kind[i] == Kind::Mobile)
+            .collect();
         let phi: Vec<f64> = mobile.iter().map(|&i| Cell::azimuth(p.pos[i])).collect();
         let rates: Vec<f32> = match &self.last {
             Some((t0, phi0)) if phi0.len() == phi.len() && sim.time > *t0 => {
@@ -105,7 +107,11 @@ impl FrameCapture {
                     .zip(phi.iter().zip(phi0))
                     .map(|(&i, (&a, &b))| {
                         let mut d = a - b;
-                        let period = if sim.cell.is_periodic() { opening } else { std::f64::consts::TAU };
+                        let period = if sim.cell.is_periodic() {
+                            opening
+                        } else {
+                            std::f64::consts::TAU
+                        };
                         while d > 0.5 * period {
                             d -= period;
                         }
@@ -167,7 +173,9 @@ pub fn force_network(sim: &Simulation, options: ForceOptions) -> ForceNetwork {
 /// The static scene of a simulation.
 pub fn scene(sim: &Simulation, height: f64) -> Scene {
     let p = &sim.particles;
-    let glued: Vec<usize> = (0..p.len()).filter(|&i| p.kind[i] != Kind::Mobile).collect();
+    let glued: Vec<usize> = (0..p.len())
+        .filter(|&i| p.kind[i] != Kind::Mobile)
+        .collect();
     Scene {
         cell: sim.cell.clone(),
         height,

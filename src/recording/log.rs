@@ -1,25 +1,534 @@
-//! Rerun logging of scenes, segments and frames (placeholder stubs, being written).
+//! Rerun logging of scenes, segments and frames. Called on the recorder thread only (Rerun's
+//! time cursor is per thread), so these functions keep no state of their own.
+//!
+//! Units: lengths and positions in m (the 3D scene is in SI, Z up), rates in m/s, forces in N,
+//! energies in J. The profile plots use x = r/⟨d⟩ (⟨d⟩ the mean diameter of the frame's
+//! mobile particles) and y = ω/Ω; the band scalars Rc and W are in mm.
+//! Timelines: `sim_time` (duration, simulated seconds) and `step` (sequence), both set on every
+//! frame.
+
+use std::f64::consts::TAU;
+
+use anyhow::Context as _;
+use rerun::blueprint::{
+    BarChartView, Blueprint, ContainerLike, Grid, Horizontal, Spatial2DView, Spatial3DView, Tabs,
+    TextDocumentView, TextLogView, TimePanel, TimeSeriesView, Vertical,
+};
+use rerun::components::{Color, Radius, TextLogLevel};
+use rerun::{
+    BarChart, LineStrips2D, LineStrips3D, Points3D, RecordingStream, RecordingStreamBuilder,
+    Scalars, SeriesLines, TextDocument, TextLog, TimelineName, ViewCoordinates,
+};
 
 use super::Sink;
-use super::frame::{Frame, Scene, Segment};
+use super::frame::{ForceNetwork, Frame, Scene, Segment};
+use super::style;
+use crate::geometry::Cell;
+use crate::measure::profile::{BandFit, Profile};
 
-pub fn open(sink: &Sink, app_id: &str) -> anyhow::Result<rerun::RecordingStream> {
-    let builder = rerun::RecordingStreamBuilder::new("shearband");
-    let _ = app_id;
-    match sink {
-        Sink::File(path) => Ok(builder.save(path)?),
-        _ => anyhow::bail!("not yet"),
+/// Name of the simulated-time timeline (duration, s).
+pub const SIM_TIME: &str = "sim_time";
+/// Name of the step-counter timeline (sequence).
+pub const STEP: &str = "step";
+
+/// Entity paths of the recording.
+pub mod paths {
+    /// Mobile particles, Points3D with true radii, Fig. 4 colours [m].
+    pub const PARTICLES: &str = "particles";
+    /// Repulsive contacts (f >= 0), LineStrips3D [m].
+    pub const FORCES_POSITIVE: &str = "forces/positive";
+    /// Attractive contacts (f < 0), LineStrips3D [m].
+    pub const FORCES_NEGATIVE: &str = "forces/negative";
+    /// Surface profile as LineStrips2D: strip 0 the data, strip 1 the eq. (5) fit;
+    /// x = r/⟨d⟩, y = ω/Ω.
+    pub const PROFILE: &str = "profiles/omega_top";
+    /// The same profile as a bar chart (a real y-up plot with axes); abscissa r/⟨d⟩.
+    pub const PROFILE_BARS: &str = "profiles/bars/measured";
+    /// The eq. (5) fit at the bin centres, as narrow bars over the measured ones.
+    pub const PROFILE_FIT_BARS: &str = "profiles/bars/fit";
+    /// Band centre Rc of the fit [mm].
+    pub const BAND_RC: &str = "profiles/rc";
+    /// Band width W of the fit [mm].
+    pub const BAND_WIDTH: &str = "profiles/width";
+    /// Stats scalars, one entity each under `stats/`.
+    pub const KINETIC_ENERGY: &str = "stats/kinetic_energy";
+    pub const COORDINATION: &str = "stats/coordination";
+    pub const ATTRACTIVE_FRACTION: &str = "stats/attractive_fraction";
+    pub const MEAN_FORCE_BOTTOM: &str = "stats/mean_force_bottom";
+    pub const BOND_NUMBER: &str = "stats/bond_number";
+    pub const PARTICLE_STEPS_PER_SECOND: &str = "stats/particle_steps_per_second";
+    /// Inner cylinder r = Ri: arcs at z = 0 and z = height, vertical edges.
+    pub const CELL_INNER: &str = "cell/inner";
+    /// Outer cylinder r = Ro.
+    pub const CELL_OUTER: &str = "cell/outer";
+    /// The split of the bottom at r = Rs, z = 0.
+    pub const CELL_SPLIT: &str = "cell/split";
+    /// Outlines of the two periodic planes (wedges only).
+    pub const CELL_PERIODIC: &str = "cell/periodic_planes";
+    /// Glued wall particles, Points3D with true radii [m].
+    pub const GLUED: &str = "walls/glued";
+    /// The segment's parameters (Markdown), one document per segment.
+    pub const PARAMETERS: &str = "run/parameters";
+    /// Text log: one entry per segment (its label).
+    pub const RUN_LOG: &str = "run/log";
+    /// Final summary (Markdown).
+    pub const SUMMARY: &str = "run/summary";
+}
+
+/// The stats scalars with their series names (units in brackets).
+const STATS_SERIES: [(&str, &str); 6] = [
+    (paths::KINETIC_ENERGY, "kinetic energy [J]"),
+    (paths::COORDINATION, "coordination number"),
+    (paths::ATTRACTIVE_FRACTION, "attractive contact fraction"),
+    (paths::MEAN_FORCE_BOTTOM, "mean force near the bottom [N]"),
+    (paths::BOND_NUMBER, "global Bond number"),
+    (
+        paths::PARTICLE_STEPS_PER_SECOND,
+        "particle steps per second [1/s]",
+    ),
+];
+
+/// Opens the recording stream on `sink`, with the default layout and the static series styles.
+pub fn open(sink: &Sink, app_id: &str) -> anyhow::Result<RecordingStream> {
+    let app_id = rerun::ApplicationId::try_from(app_id.to_owned())
+        .map_err(|e| anyhow::anyhow!("invalid Rerun application id {app_id:?}: {e}"))?;
+    let builder = RecordingStreamBuilder::new(app_id).with_default_blueprint(blueprint());
+    let rec = match sink {
+        Sink::File(path) => {
+            if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+                std::fs::create_dir_all(dir)
+                    .with_context(|| format!("cannot create the directory {}", dir.display()))?;
+            }
+            builder
+                .save(path)
+                .with_context(|| format!("cannot write the recording to {}", path.display()))?
+        }
+        Sink::Connect(url) => {
+            let url = url.as_deref().unwrap_or(rerun::DEFAULT_CONNECT_URL);
+            builder
+                .connect_grpc_opts(url)
+                .with_context(|| format!("cannot connect to a Rerun viewer at {url}"))?
+        }
+        Sink::Spawn => builder.spawn().map_err(|e| {
+            anyhow::anyhow!(
+                "cannot spawn the Rerun viewer: {e}\n\
+                 Install the viewer matching the SDK (0.36.3), e.g. \
+                 `cargo install rerun-cli --locked --version 0.36.3` or \
+                 `pip install rerun-sdk==0.36.3`, or save to a file / connect instead."
+            )
+        })?,
+    };
+    rec.log_static("/", &ViewCoordinates::RIGHT_HAND_Z_UP())?;
+    for (path, name) in STATS_SERIES {
+        rec.log_static(path, &SeriesLines::new().with_names([name]))?;
+    }
+    rec.log_static(
+        paths::BAND_RC,
+        &SeriesLines::new().with_names(["band centre Rc [mm]"]),
+    )?;
+    rec.log_static(
+        paths::BAND_WIDTH,
+        &SeriesLines::new().with_names(["band width W [mm]"]),
+    )?;
+    rec.log_static(
+        paths::PROFILE_BARS,
+        &BarChart::update_fields().with_color(style::PROFILE_DATA),
+    )?;
+    rec.log_static(
+        paths::PROFILE_FIT_BARS,
+        &BarChart::update_fields().with_color(style::PROFILE_FIT),
+    )?;
+    Ok(rec)
+}
+
+/// Default layout: particles and force network in 3D side by side, then the profile plot,
+/// the scalar plots and the text documents.
+fn blueprint() -> Blueprint {
+    let particles = Spatial3DView::new("particles (Fig. 4 classes)").with_contents([
+        "+ /particles",
+        "+ /cell/**",
+        "+ /walls/**",
+    ]);
+    let forces =
+        Spatial3DView::new("force network (Fig. 8)").with_contents(["+ /forces/**", "+ /cell/**"]);
+    let profile = Tabs::new([
+        BarChartView::new("ω/Ω(r) at the top, x = r/⟨d⟩")
+            .with_origin("/profiles/bars")
+            .into(),
+        Spatial2DView::new("ω/Ω vs r/⟨d⟩ (2D, y down)")
+            .with_origin("/profiles/omega_top")
+            .into(),
+    ]);
+    let mut plots: Vec<ContainerLike> = vec![
+        TimeSeriesView::new("Rc, W [mm]")
+            .with_contents(["+ /profiles/rc", "+ /profiles/width"])
+            .into(),
+    ];
+    for (path, name) in STATS_SERIES {
+        plots.push(
+            TimeSeriesView::new(name)
+                .with_contents([format!("+ /{path}")])
+                .into(),
+        );
+    }
+    let texts = Tabs::new([
+        TextDocumentView::new("parameters")
+            .with_origin("/run/parameters")
+            .into(),
+        TextLogView::new("segments").with_origin("/run/log").into(),
+        TextDocumentView::new("summary")
+            .with_origin("/run/summary")
+            .into(),
+    ]);
+    let right = Vertical::new([
+        profile.into(),
+        Grid::new(plots).with_grid_columns(2).into(),
+        texts.into(),
+    ])
+    .with_row_shares([2.0, 3.0, 1.0]);
+    Blueprint::new(Horizontal::new([
+        particles.into(),
+        forces.into(),
+        right.into(),
+    ]))
+    .with_time_panel(TimePanel::new().with_timeline(SIM_TIME))
+}
+
+/// Points of an arc of radius `r` at height `z` over the wedge [0, Θ] (a closed circle for the
+/// whole ring) [m].
+fn arc(r: f64, z: f64, opening: f64) -> Vec<[f32; 3]> {
+    let opening = opening.min(TAU);
+    let n = ((96.0 * opening / TAU).ceil() as usize).max(8);
+    (0..=n)
+        .map(|k| {
+            let t = opening * k as f64 / n as f64;
+            [(r * t.cos()) as f32, (r * t.sin()) as f32, z as f32]
+        })
+        .collect()
+}
+
+/// A vertical segment at radius `r`, azimuth `t`, from z = 0 to z = `h` [m].
+fn vertical(r: f64, t: f64, h: f64) -> Vec<[f32; 3]> {
+    let (x, y) = ((r * t.cos()) as f32, (r * t.sin()) as f32);
+    vec![[x, y, 0.0], [x, y, h as f32]]
+}
+
+/// Azimuths of the vertical edges of a cylinder: the periodic planes, or four for the ring.
+fn edge_angles(cell: &Cell) -> Vec<f64> {
+    if cell.is_periodic() {
+        vec![0.0, cell.opening]
+    } else {
+        (0..4).map(|k| k as f64 * TAU / 4.0).collect()
     }
 }
-pub fn log_scene(_rec: &rerun::RecordingStream, _scene: &Scene) -> anyhow::Result<()> {
+
+fn cylinder(cell: &Cell, r: f64, h: f64) -> LineStrips3D {
+    let mut strips = vec![arc(r, 0.0, cell.opening), arc(r, h, cell.opening)];
+    strips.extend(edge_angles(cell).into_iter().map(|t| vertical(r, t, h)));
+    LineStrips3D::new(strips)
+        .with_colors([style::CELL_LINE])
+        .with_radii([Radius::new_ui_points(style::CELL_LINE_UI_RADIUS)])
+}
+
+/// Logs the static scene: cylinders, split, periodic planes and glued wall particles.
+pub fn log_scene(rec: &RecordingStream, scene: &Scene) -> anyhow::Result<()> {
+    let cell = &scene.cell;
+    let h = scene.height.max(0.0);
+    rec.log_static(paths::CELL_INNER, &cylinder(cell, cell.inner_radius, h))?;
+    rec.log_static(paths::CELL_OUTER, &cylinder(cell, cell.outer_radius, h))?;
+    rec.log_static(
+        paths::CELL_SPLIT,
+        &LineStrips3D::new([arc(cell.split_radius, 0.0, cell.opening)])
+            .with_colors([style::SPLIT_LINE])
+            .with_radii([Radius::new_ui_points(style::CELL_LINE_UI_RADIUS)]),
+    )?;
+    if cell.is_periodic() {
+        let (ri, ro) = (cell.inner_radius, cell.outer_radius);
+        let outlines = [0.0, cell.opening].map(|t| {
+            let (c, s) = (t.cos(), t.sin());
+            [(ri, 0.0), (ro, 0.0), (ro, h), (ri, h), (ri, 0.0)]
+                .map(|(r, z)| [(r * c) as f32, (r * s) as f32, z as f32])
+        });
+        rec.log_static(
+            paths::CELL_PERIODIC,
+            &LineStrips3D::new(outlines)
+                .with_colors([style::PERIODIC_LINE])
+                .with_radii([Radius::new_ui_points(style::PERIODIC_LINE_UI_RADIUS)]),
+        )?;
+    }
+    if !scene.glued_positions.is_empty() {
+        let colors = scene.glued_turning.iter().map(|&turning| {
+            Color::from(if turning {
+                style::GLUED_TURNING
+            } else {
+                style::GLUED_FIXED
+            })
+        });
+        rec.log_static(
+            paths::GLUED,
+            &Points3D::new(scene.glued_positions.iter().copied())
+                .with_radii(scene.glued_radii.iter().copied())
+                .with_colors(colors),
+        )?;
+    }
     Ok(())
 }
-pub fn log_segment(_rec: &rerun::RecordingStream, _segment: &Segment) -> anyhow::Result<()> {
+
+/// Markdown legend of the Fig. 4 colour classes for `thresholds` [m/s].
+fn rate_legend(thresholds: [f64; 3]) -> String {
+    let mm = thresholds.map(|t| t * 1e3);
+    let names = style::RATE_COLOR_NAMES;
+    format!(
+        "\n\n### Particle colours (|r·dφ/dt|, Fig. 4)\n\n\
+         | colour | rate [mm/s] |\n|---|---|\n\
+         | {} | ≤ {:.3} |\n| {} | ≤ {:.3} |\n| {} | ≤ {:.3} |\n| {} | > {:.3} |\n",
+        names[0], mm[0], names[1], mm[1], names[2], mm[2], names[3], mm[2]
+    )
+}
+
+/// Logs the segment's parameters and a log entry with its label, at its start time. Not
+/// static, so every segment of a session keeps its own document.
+pub fn log_segment(rec: &RecordingStream, segment: &Segment) -> anyhow::Result<()> {
+    rec.set_duration_secs(SIM_TIME, segment.start_time);
+    // Before the first frame the step timeline is unset; put the document at step 0 so that it
+    // also shows on that timeline. Later segments keep the previous frame's step.
+    if rec.now().get(&TimelineName::from(STEP)).is_none() {
+        rec.set_time_sequence(STEP, 0);
+    }
+    let text = format!(
+        "{}{}",
+        segment.markdown,
+        rate_legend(segment.rate_thresholds)
+    );
+    rec.log(paths::PARAMETERS, &TextDocument::from_markdown(text))?;
+    rec.log(
+        paths::RUN_LOG,
+        &TextLog::new(format!(
+            "segment at t = {:.4} s: {}",
+            segment.start_time, segment.label
+        ))
+        .with_level(TextLogLevel::INFO),
+    )?;
     Ok(())
 }
-pub fn log_frame(_rec: &rerun::RecordingStream, _frame: &Frame, _segment: &Segment) -> anyhow::Result<()> {
+
+/// Logs one frame: particles, force network, profile, stats.
+pub fn log_frame(rec: &RecordingStream, frame: &Frame, segment: &Segment) -> anyhow::Result<()> {
+    rec.set_duration_secs(SIM_TIME, frame.time);
+    rec.set_time_sequence(STEP, i64::try_from(frame.step).unwrap_or(i64::MAX));
+
+    let thresholds = segment.rate_thresholds;
+    let colors = frame
+        .azimuthal_rate
+        .iter()
+        .map(|&w| Color::from(style::rate_color(w, thresholds)));
+    rec.log(
+        paths::PARTICLES,
+        &Points3D::new(frame.positions.iter().copied())
+            .with_radii(frame.radii.iter().copied())
+            .with_colors(colors),
+    )?;
+
+    if let Some(net) = &frame.forces {
+        log_forces(rec, net)?;
+    }
+
+    if let Some((profile, fit)) = &frame.profile {
+        log_profile(rec, profile, fit.as_ref(), mean_diameter(&frame.radii))?;
+    }
+
+    let s = &frame.stats;
+    let values = [
+        s.kinetic_energy,
+        s.coordination,
+        s.attractive_fraction,
+        s.mean_force_bottom,
+        s.bond_number,
+        frame.particle_steps_per_second,
+    ];
+    for ((path, _), v) in STATS_SERIES.iter().zip(values) {
+        rec.log(*path, &Scalars::single(v))?;
+    }
     Ok(())
 }
-pub fn log_summary(_rec: &rerun::RecordingStream, _text: &str) -> anyhow::Result<()> {
+
+/// Mean particle diameter [m]; 1 mm if there are no particles (x then reads as r in mm).
+fn mean_diameter(radii: &[f32]) -> f64 {
+    let d = 2.0 * radii.iter().map(|&a| f64::from(a)).sum::<f64>() / radii.len() as f64;
+    if d.is_finite() && d > 0.0 { d } else { 1e-3 }
+}
+
+/// One sign of the force network, ready to log.
+#[derive(Default)]
+struct ForceBatch {
+    strips: Vec<[[f32; 3]; 2]>,
+    radii: Vec<f32>,
+    colors: Vec<Color>,
+}
+
+impl ForceBatch {
+    fn log(self, rec: &RecordingStream, path: &str) -> anyhow::Result<()> {
+        // Logged even when empty, so that the previous frame's network does not linger.
+        rec.log(
+            path,
+            &LineStrips3D::new(self.strips)
+                .with_radii(self.radii)
+                .with_colors(self.colors),
+        )?;
+        Ok(())
+    }
+}
+
+/// Logs the force network split by sign; strong and weak relative to the mean |f| of each sign.
+/// f >= 0 (repulsive) goes to `forces/positive`, f < 0 to `forces/negative`; NaN is dropped.
+fn log_forces(rec: &RecordingStream, net: &ForceNetwork) -> anyhow::Result<()> {
+    let (mut sum, mut count) = ([0.0f64; 2], [0usize; 2]);
+    for &f in &net.force {
+        if f >= 0.0 {
+            sum[0] += f64::from(f);
+            count[0] += 1;
+        } else if f < 0.0 {
+            sum[1] -= f64::from(f);
+            count[1] += 1;
+        }
+    }
+    let mean = [0, 1].map(|k| {
+        let m = sum[k] / count[k].max(1) as f64;
+        if m > 0.0 { m as f32 } else { 1.0 }
+    });
+    let mut batches = [0, 1].map(|k| ForceBatch {
+        strips: Vec::with_capacity(count[k]),
+        radii: Vec::with_capacity(count[k]),
+        colors: Vec::with_capacity(count[k]),
+    });
+    for ((&a, &b), &f) in net.start.iter().zip(&net.end).zip(&net.force) {
+        let k = if f >= 0.0 {
+            0
+        } else if f < 0.0 {
+            1
+        } else {
+            continue;
+        };
+        let ratio = f.abs() / mean[k];
+        let batch = &mut batches[k];
+        batch.strips.push([a, b]);
+        batch.radii.push(style::force_radius(ratio));
+        batch.colors.push(style::force_color(k == 0, ratio).into());
+    }
+    let [positive, negative] = batches;
+    positive.log(rec, paths::FORCES_POSITIVE)?;
+    negative.log(rec, paths::FORCES_NEGATIVE)?;
     Ok(())
+}
+
+/// Eq. (5): ω/Ω = a1 + a2·erf((r − Rc)/W), r in m.
+fn band_curve(fit: &BandFit, r: f64) -> f64 {
+    fit.a1 + fit.a2 * libm::erf((r - fit.rc) / fit.width.max(f64::MIN_POSITIVE))
+}
+
+/// Logs the surface profile against x = r/`d` (`d` the mean diameter [m]) and its fit.
+fn log_profile(
+    rec: &RecordingStream,
+    profile: &Profile,
+    fit: Option<&BandFit>,
+    d: f64,
+) -> anyhow::Result<()> {
+    let x: Vec<f64> = profile.r.iter().map(|&r| r / d).collect();
+    let data: Vec<[f32; 2]> = x
+        .iter()
+        .zip(&profile.omega)
+        .map(|(&x, &w)| [x as f32, w as f32])
+        .collect();
+    let mut strips = vec![data];
+    let mut colors = vec![style::PROFILE_DATA];
+    let mut labels = vec!["ω/Ω (measured)"];
+    if let (Some(fit), Some(&lo), Some(&hi)) = (fit, profile.r.first(), profile.r.last()) {
+        // Four samples per bin so that the erf looks smooth.
+        let n = (4 * profile.r.len().saturating_sub(1)).max(1);
+        let curve = (0..=n)
+            .map(|k| {
+                let r = lo + (hi - lo) * k as f64 / n as f64;
+                [(r / d) as f32, band_curve(fit, r) as f32]
+            })
+            .collect();
+        strips.push(curve);
+        colors.push(style::PROFILE_FIT);
+        labels.push("eq. (5) fit");
+    }
+    rec.log(
+        paths::PROFILE,
+        &LineStrips2D::new(strips)
+            .with_colors(colors)
+            .with_labels(labels)
+            .with_radii([Radius::new_ui_points(1.5)]),
+    )?;
+
+    // Bars 90 % (data) and 30 % (fit) of the bin spacing, one ⟨d⟩ for the usual bins.
+    let spacing = match x.as_slice() {
+        [a, b, ..] if b > a => (b - a) as f32,
+        _ => 1.0,
+    };
+    rec.log(
+        paths::PROFILE_BARS,
+        &BarChart::new(profile.omega.clone())
+            .with_abscissa(x.clone())
+            .with_widths(vec![0.9 * spacing; x.len()]),
+    )?;
+    if let Some(fit) = fit {
+        let y: Vec<f64> = profile.r.iter().map(|&r| band_curve(fit, r)).collect();
+        rec.log(
+            paths::PROFILE_FIT_BARS,
+            &BarChart::new(y)
+                .with_abscissa(x.clone())
+                .with_widths(vec![0.3 * spacing; x.len()]),
+        )?;
+        rec.log(paths::BAND_RC, &Scalars::single(fit.rc * 1e3))?;
+        rec.log(paths::BAND_WIDTH, &Scalars::single(fit.width * 1e3))?;
+    } else {
+        // No fit: clear the bars, so the last fit does not stay on screen next to new data.
+        rec.log(paths::PROFILE_FIT_BARS, &rerun::Clear::flat())?;
+    }
+    Ok(())
+}
+
+/// Logs the final summary of the run (Markdown), static so that it shows at any time.
+pub fn log_summary(rec: &RecordingStream, text: &str) -> anyhow::Result<()> {
+    rec.log_static(paths::SUMMARY, &TextDocument::from_markdown(text))?;
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn arcs_span_the_wedge() {
+        let a = arc(0.1, 0.02, std::f64::consts::FRAC_PI_2);
+        let (first, last) = (a[0], a[a.len() - 1]);
+        assert!((first[0] - 0.1).abs() < 1e-7 && first[1].abs() < 1e-7);
+        assert!(last[0].abs() < 1e-7 && (last[1] - 0.1).abs() < 1e-7);
+        assert!(a.iter().all(|p| p[2] == 0.02));
+        assert!(a.len() >= 9);
+    }
+
+    #[test]
+    fn band_curve_is_eq5() {
+        let fit = BandFit {
+            a1: 0.5,
+            a2: 0.5,
+            rc: 0.08,
+            width: 0.01,
+            rc_error: 0.0,
+            width_error: 0.0,
+        };
+        assert!((band_curve(&fit, 0.08) - 0.5).abs() < 1e-12);
+        assert!(band_curve(&fit, 1.0) > 0.999);
+        assert!(band_curve(&fit, -1.0) < 0.001);
+    }
+
+    #[test]
+    fn mean_diameter_falls_back_to_mm() {
+        assert_eq!(mean_diameter(&[]), 1e-3);
+        assert!((mean_diameter(&[1e-3, 2e-3]) - 3e-3).abs() < 1e-9);
+    }
 }

@@ -52,9 +52,8 @@ impl Recorder {
     pub fn start(sink: Sink, app_id: &str) -> anyhow::Result<Self> {
         let rec = log::open(&sink, app_id)?;
         let (sender, receiver) = bounded::<Message>(CHANNEL_CAPACITY);
-        let handle = std::thread::Builder::new()
-            .name("recorder".into())
-            .spawn(move || -> anyhow::Result<()> {
+        let handle = std::thread::Builder::new().name("recorder".into()).spawn(
+            move || -> anyhow::Result<()> {
                 let mut segment: Option<Segment> = None;
                 for message in receiver {
                     match message {
@@ -73,7 +72,8 @@ impl Recorder {
                 }
                 rec.flush_blocking()?;
                 Ok(())
-            })?;
+            },
+        )?;
         Ok(Self {
             sender: Some(sender),
             handle: Some(handle),

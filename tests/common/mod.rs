@@ -1,0 +1,4 @@
+//! Helpers shared by integration tests: `mod common;` in a test file, then `common::rrd::...`.
+#![allow(dead_code)]
+
+pub mod rrd;
