@@ -66,7 +66,9 @@ pub struct ContactForce {
     /// n × f_t [N]: a body whose centre lies `arm` from the contact point along ∓n feels
     /// the torque −arm·(n × f_t) (the same sign for both partners), see [`Self::torque`].
     pub n_cross_ft: DVec3,
-    /// Signed normal force including damping [N]; positive is repulsive.
+    /// Signed hysteretic normal force without damping [N], positive repulsive: the force
+    /// of the branch the contact is on (Fig. 1), which measurements and force networks use
+    /// (damping would make separating contacts look attractive even for kc = 0).
     pub normal_force: f64,
 }
 
@@ -197,7 +199,7 @@ impl ContactLaw {
         ContactForce {
             force: f_n * n + f_t,
             n_cross_ft: n.cross(f_t),
-            normal_force: f_n,
+            normal_force: f_hys,
         }
     }
 }
@@ -424,7 +426,7 @@ mod tests {
         let mut dm = 0.5 * ds;
         let f_hys = law.hysteretic_force(0.3 * ds, ds, &mut dm);
         let limit = 0.5 * (f_hys + 50.0 * 0.3 * ds);
-        let ft = out.force - out.normal_force * DVec3::Z;
+        let ft = out.force - out.force.dot(DVec3::Z) * DVec3::Z;
         assert!((ft.length() - limit).abs() < 1e-12);
         assert!(ft.x < 0.0, "friction opposes sliding");
         // Spring reset to match the limit: kt·|ξ| = limit.

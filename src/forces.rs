@@ -22,7 +22,8 @@ pub struct PairForce {
     pub force: DVec3,
     /// n × f_t [N]; the torque on either partner is −arm·(n × f_t) ([`ContactForce::torque`]).
     pub n_cross_ft: DVec3,
-    /// Signed normal force (positive repulsive) [N]; 0 when not touching.
+    /// Signed hysteretic normal force (positive repulsive, no damping) [N]; 0 when not
+    /// touching.
     pub normal_force: f64,
     /// Overlap [m]; <= 0 when not touching.
     pub overlap: f64,

@@ -349,17 +349,17 @@ fn dispatch(command: Command) -> anyhow::Result<()> {
 fn open_session(args: &RunArgs) -> anyhow::Result<(Session, Option<PathBuf>)> {
     let (params, bed, checkpoint) = match &args.resume {
         Some(path) => {
-            let snap = Snapshot::load(path)?;
-            let Some(state) = &snap.session else {
+            let mut snap = Snapshot::load(path)?;
+            let Some(state) = snap.session.as_mut() else {
                 bail!(
                     "{} is a bed or final state, not a run checkpoint",
                     path.display()
                 );
             };
-            let mut params = state.params.clone();
             if let Some(d) = args.duration {
-                params.drive.duration = d;
+                state.params.drive.duration = d;
             }
+            let params = state.params.clone();
             eprintln!("resuming {} at t = {:.4} s", path.display(), snap.time);
             (params, None, Some(snap))
         }

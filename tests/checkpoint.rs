@@ -1,6 +1,8 @@
 //! Checkpoints: a resumed run continues bit for bit; damaged files are refused clearly.
 
-mod util;
+mod common;
+
+use common::scene;
 
 use shearband::prepare::prepare_bed;
 use shearband::session::Session;
@@ -8,8 +10,8 @@ use shearband::snapshot::{Snapshot, SnapshotError};
 
 #[test]
 fn resumed_run_matches_the_uninterrupted_run_bit_for_bit() {
-    let params = util::tiny_params();
-    let dir = util::scratch("resume");
+    let params = scene::tiny_params();
+    let dir = scene::scratch("resume");
     let (bed, _) = prepare_bed(&params);
     let dt = params.derived().dt;
     let mid = (0.01 / dt).round() as u64;
@@ -50,7 +52,7 @@ fn resumed_run_matches_the_uninterrupted_run_bit_for_bit() {
 
 #[test]
 fn damaged_state_files_are_refused_with_a_clear_error() {
-    let params = util::tiny_params();
+    let params = scene::tiny_params();
     let (bed, _) = prepare_bed(&params);
     let bytes = Snapshot::of(&bed).to_bytes();
     assert!(Snapshot::from_bytes(&bytes, "ok.bed").is_ok());

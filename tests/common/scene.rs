@@ -1,5 +1,4 @@
 //! Small scenes shared by integration tests.
-#![allow(dead_code)]
 
 use std::path::{Path, PathBuf};
 

@@ -1,0 +1,285 @@
+//! End-to-end recordings of real (tiny) runs, read back with Rerun's own decoder.
+
+mod common;
+
+use std::io::Write;
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+use common::rrd::read_rrd;
+use common::scene;
+use shearband::prepare::prepare_bed;
+use shearband::recording::{Recorder, Sink};
+use shearband::session::{Control, Session};
+
+/// Runs the tiny scene for `duration` with adhesion `kc`, recording to `name`.rrd.
+fn record(kc: f64, duration: f64, name: &str) -> (std::path::PathBuf, usize, f64) {
+    let mut params = scene::tiny_params();
+    params.material.kc = kc;
+    let dir = scene::scratch(name);
+    let path = dir.join(format!("{name}.rrd"));
+    let (bed, _) = prepare_bed(&params);
+    let mobile = bed.particles.mobile_count();
+    let outer = bed.cell.outer_radius;
+    let session_dt = params.derived().dt;
+    let recorder = Recorder::start(Sink::File(path.clone()), "shearband-test").unwrap();
+    let mut session = Session::new(params, bed, Some(recorder), None);
+    session.apply(Control::Run(duration)).unwrap();
+    let summary = session.finish().unwrap();
+    let dt = session_dt;
+    let every = (0.002 / dt).round() as u64;
+    let steps = (duration / dt).round() as u64;
+    assert_eq!(summary.frames_skipped + summary.frames_sent, steps / every);
+    (path, mobile, outer)
+}
+
+#[test]
+fn recording_of_a_cohesionless_run() {
+    let (path, mobile, outer) = record(0.0, 0.03, "kc0");
+    let rrd = read_rrd(&path).unwrap();
+    assert!(rrd.complete(), "the finished recording decodes to its end");
+    for p in [
+        "particles",
+        "forces/positive",
+        "forces/negative",
+        "profiles/omega_top",
+        "profiles/rc",
+        "profiles/width",
+        "stats/kinetic_energy",
+        "stats/bond_number",
+        "cell/inner",
+        "cell/outer",
+        "cell/split",
+        "walls/glued",
+        "run/parameters",
+        "run/summary",
+    ] {
+        assert!(rrd.has(p), "missing {p}; have {:?}", rrd.paths());
+    }
+    // One point per mobile particle in every frame, on increasing timelines.
+    let rows: Vec<_> = rrd.entity("particles").temporal().collect();
+    assert!(rows.len() >= 10, "{} particle frames", rows.len());
+    let mut last = (f64::NEG_INFINITY, i64::MIN);
+    for row in &rows {
+        assert_eq!(row.positions3d.as_ref().unwrap().len(), mobile);
+        assert_eq!(row.radii.as_ref().unwrap().len(), mobile);
+        assert_eq!(row.colors.as_ref().unwrap().len(), mobile);
+        let (t, s) = (row.sim_time.unwrap(), row.step.unwrap());
+        assert!(
+            t > last.0 && s > last.1,
+            "timelines must increase: {t} after {}",
+            last.0
+        );
+        last = (t, s);
+    }
+    // No adhesion, no attractive contact: the negative network stays empty.
+    let negative: usize = rrd
+        .entity("forces/negative")
+        .temporal()
+        .map(|r| r.strips3d.as_ref().map_or(0, Vec::len))
+        .sum();
+    let positive: usize = rrd
+        .entity("forces/positive")
+        .temporal()
+        .map(|r| r.strips3d.as_ref().map_or(0, Vec::len))
+        .sum();
+    assert_eq!(negative, 0);
+    assert!(positive > 1000, "positive network has {positive} segments");
+    // The surface profile is a fraction of the wall rotation.
+    let profile = rrd.entity("profiles/omega_top").temporal().last().unwrap();
+    let measured = &profile.strips2d.as_ref().unwrap()[0];
+    assert!(measured.len() > 5);
+    // Values are fractions of Ω up to the noise of a shallow 450-particle bed after 0.03 s
+    // (a few particles per bin, start-up transients): the inner part rests, the outer
+    // part turns with the wall.
+    for [_, w] in measured {
+        assert!((-0.3f32..=1.3).contains(w), "omega/Omega = {w}");
+    }
+    let n = measured.len();
+    let inner: f32 = measured[..n / 3].iter().map(|p| p[1]).sum::<f32>() / (n / 3) as f32;
+    let edge: f32 = measured[n - 2..].iter().map(|p| p[1]).sum::<f32>() / 2.0;
+    assert!(inner < 0.2, "inner third turns at {inner} Omega");
+    assert!(edge > 0.7, "outer edge turns at {edge} Omega");
+    // The fitted band centre lies inside the cell (profiles/rc is in mm).
+    let rc = rrd.entity("profiles/rc").scalar_series();
+    let (_, _, rc_mm) = *rc.last().expect("a band fit");
+    assert!(rc_mm > 0.0147e3 && rc_mm < outer * 1e3, "Rc = {rc_mm} mm");
+}
+
+#[test]
+fn cohesion_fills_both_networks() {
+    let (path, _, _) = record(100.0, 0.03, "kc100");
+    let rrd = read_rrd(&path).unwrap();
+    for sign in ["forces/positive", "forces/negative"] {
+        let segments: usize = rrd
+            .entity(sign)
+            .temporal()
+            .map(|r| r.strips3d.as_ref().map_or(0, Vec::len))
+            .sum();
+        assert!(segments > 0, "{sign} is empty with kc = 100");
+    }
+    let attractive = rrd.entity("stats/attractive_fraction").scalar_series();
+    assert!(attractive.iter().any(|(_, _, f)| *f > 0.0));
+}
+
+#[test]
+fn interactive_session_records_both_segments() {
+    let mut params = scene::tiny_params();
+    params.material.kc = 0.0;
+    let dir = scene::scratch("interactive");
+    let preset = scene::write_preset(&params, &dir);
+    let out = dir.join("live.rrd");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_shearband"))
+        .args([
+            "interactive",
+            "--preset",
+            preset.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ])
+        .current_dir(&dir)
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let script = "run 0.01\nset kc abc\nfly away\nset kc 100\nrun 0.01\nstatus\nquit\n";
+    child
+        .stdin
+        .take()
+        .unwrap()
+        .write_all(script.as_bytes())
+        .unwrap();
+    let output = child.wait_with_output().unwrap();
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    let stdout = String::from_utf8_lossy(&output.stdout);
+    let lines: Vec<&str> = stdout.lines().collect();
+    // run, error, error, set, run, status
+    assert_eq!(lines.len(), 6, "{stdout}");
+    assert!(
+        lines[1].starts_with("error: set kc") && lines[2].starts_with("error: unknown command")
+    );
+    assert!(lines[5].contains("kc = 100 N/m"), "{}", lines[5]);
+
+    let rrd = read_rrd(&out).unwrap();
+    let docs: Vec<String> = rrd
+        .entity("run/parameters")
+        .temporal()
+        .filter_map(|r| r.text.clone())
+        .collect();
+    assert_eq!(docs.len(), 2, "two segments: {docs:?}");
+    assert!(
+        docs[0].contains("kc=0 N/m") && docs[1].contains("kc=100 N/m"),
+        "{docs:?}"
+    );
+    let bo = rrd.entity("stats/bond_number").scalar_series();
+    let (first, last) = (bo.first().unwrap().2, bo.last().unwrap().2);
+    assert_eq!(first, 0.0);
+    assert!(last > 1.0, "Bo after kc = 100: {last}");
+}
+
+/// Starts a long run of the tiny scene and waits until its recording holds some frames.
+fn start_long_run(name: &str) -> (std::process::Child, std::path::PathBuf, std::path::PathBuf) {
+    let mut params = scene::tiny_params();
+    params.drive.duration = 100.0;
+    let dir = scene::scratch(name);
+    let preset = scene::write_preset(&params, &dir);
+    let out = dir.join("long.rrd");
+    let child = Command::new(env!("CARGO_BIN_EXE_shearband"))
+        .args([
+            "run",
+            "--preset",
+            preset.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ])
+        .current_dir(&dir)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let ckpt = out.with_extension("ckpt");
+    let t0 = Instant::now();
+    while !(ckpt.exists() && std::fs::metadata(&out).map_or(0, |m| m.len()) > 400_000) {
+        assert!(
+            t0.elapsed() < Duration::from_secs(120),
+            "the run never got going"
+        );
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    std::thread::sleep(Duration::from_millis(500));
+    (child, out, ckpt)
+}
+
+fn signal(child: &std::process::Child, name: &str) {
+    let status = Command::new("kill")
+        .args([name, &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(status.success());
+}
+
+#[test]
+fn ctrl_c_flushes_checkpoints_and_exits_130() {
+    let (mut child, out, ckpt) = start_long_run("sigint");
+    signal(&child, "-INT");
+    let status = child.wait().unwrap();
+    let mut stderr = String::new();
+    std::io::Read::read_to_string(child.stderr.as_mut().unwrap(), &mut stderr).unwrap();
+    assert_eq!(status.code(), Some(130), "{stderr}");
+    assert!(stderr.contains("--resume"), "{stderr}");
+    let rrd = read_rrd(&out).unwrap();
+    assert!(rrd.complete(), "a flushed recording decodes to its end");
+    assert!(rrd.has("run/summary"));
+    let resumed = Command::new(env!("CARGO_BIN_EXE_shearband"))
+        .args([
+            "run",
+            "--resume",
+            ckpt.to_str().unwrap(),
+            "--duration",
+            "0.05",
+            "--no-record",
+        ])
+        .current_dir(out.parent().unwrap())
+        .output()
+        .unwrap();
+    // The checkpoint is past 0.05 s? Then there is nothing left to run; either way it loads.
+    assert!(
+        resumed.status.success(),
+        "{}",
+        String::from_utf8_lossy(&resumed.stderr)
+    );
+}
+
+#[test]
+fn a_killed_run_leaves_a_readable_recording_and_a_checkpoint() {
+    let (mut child, out, ckpt) = start_long_run("sigkill");
+    signal(&child, "-KILL");
+    child.wait().unwrap();
+    let rrd = read_rrd(&out).unwrap();
+    let frames = rrd.entity("particles").temporal().count();
+    assert!(frames >= 5, "only {frames} frames survived");
+    let snap = shearband::snapshot::Snapshot::load(&ckpt).unwrap();
+    let t = snap.time;
+    let resumed = Command::new(env!("CARGO_BIN_EXE_shearband"))
+        .args([
+            "run",
+            "--resume",
+            ckpt.to_str().unwrap(),
+            "--duration",
+            &format!("{}", t + 0.004),
+            "--no-record",
+        ])
+        .current_dir(out.parent().unwrap())
+        .output()
+        .unwrap();
+    assert!(
+        resumed.status.success(),
+        "{}",
+        String::from_utf8_lossy(&resumed.stderr)
+    );
+}
