@@ -471,7 +471,9 @@ fn run(args: &RunArgs) -> anyhow::Result<()> {
         std::process::exit(130);
     }
     let state = sibling(&file, &session, "state");
-    Snapshot::take(&mut session.sim).save(&state)?;
+    let snapshot = Snapshot::take(&mut session.sim);
+    snapshot.save(&state)?;
+    let hash = snapshot.state_hash();
     let summary = session.finish()?;
     eprintln!(
         "done: {} steps, {:.3} s simulated in {:.1} s wall ({:.2e} particle-steps/s); \
@@ -494,7 +496,11 @@ fn run(args: &RunArgs) -> anyhow::Result<()> {
     if let Some(f) = file {
         eprintln!("recording: {}", f.display());
     }
-    eprintln!("final state: {}", state.display());
+    eprintln!(
+        "final state: {} (state hash {hash:016x}, {} threads)",
+        state.display(),
+        rayon::current_num_threads()
+    );
     Ok(())
 }
 

@@ -127,6 +127,14 @@ impl Snapshot {
         sim
     }
 
+    /// Hash of the physical state (particles, contact history, time): equal hashes mean
+    /// identical trajectories (the determinism check of `shearband run`).
+    pub fn state_hash(&self) -> u64 {
+        let bytes = postcard::to_stdvec(&(&self.particles, &self.contacts, self.time, self.steps))
+            .expect("state encodes");
+        fnv1a(&bytes)
+    }
+
     /// Encodes with header and checksum.
     pub fn to_bytes(&self) -> Vec<u8> {
         let payload = postcard::to_stdvec(self).expect("snapshot encodes");
