@@ -141,6 +141,18 @@ enum Command {
         #[arg(long, default_value = "1,2")]
         threads: String,
     },
+    /// Recompute the results (fields, band fits, Bond number) from saved states.
+    Analyze {
+        /// State files (final states, checkpoints or beds), averaged together.
+        #[arg(required = true)]
+        states: Vec<PathBuf>,
+        /// Output folder for results.json and the CSV tables.
+        #[arg(long, default_value = "recordings/analysis")]
+        out: PathBuf,
+        /// z/H range of the eq. (6) and (7) fits.
+        #[arg(long, default_value = "0.1,1.0", value_parser = parse_slab)]
+        fit_range: (f64, f64),
+    },
     /// Validate a preset and print what it derives.
     Check {
         #[arg(default_value = "teaching")]
@@ -286,6 +298,11 @@ fn dispatch(command: Command) -> anyhow::Result<()> {
             }
             Ok(())
         }
+        Command::Analyze {
+            states,
+            out,
+            fit_range,
+        } => analyze_states(&states, &out, fit_range),
         Command::Check { preset } => {
             let params = Params::load(&preset)?;
             let d = params.derived();
@@ -470,6 +487,15 @@ fn run(args: &RunArgs) -> anyhow::Result<()> {
         );
         std::process::exit(130);
     }
+    let results_dir = sibling(&file, &session, "results");
+    if let Some((results, fields)) = session.results() {
+        results.write(&results_dir, &fields)?;
+        eprintln!("{}", results_line(&results));
+        eprintln!(
+            "results: {}/results.json (+ bands.csv, band_levels.csv, fields.csv)",
+            results_dir.display()
+        );
+    }
     let state = sibling(&file, &session, "state");
     let snapshot = Snapshot::take(&mut session.sim);
     snapshot.save(&state)?;
@@ -501,6 +527,75 @@ fn run(args: &RunArgs) -> anyhow::Result<()> {
         state.display(),
         rayon::current_num_threads()
     );
+    Ok(())
+}
+
+/// One line of the main results of an analysis.
+fn results_line(r: &shearband::measure::analysis::Results) -> String {
+    let pm = |v: Option<(f64, f64)>, scale: f64| {
+        v.map_or("n/a".to_string(), |(x, e)| {
+            format!("{:.3} ± {:.3}", x * scale, e * scale)
+        })
+    };
+    format!(
+        "averaged {} snapshots over t = {:.2}..{:.2} s: Rs - Rc (top) = {} mm, W (top) = {} mm, \
+         beta = {}, W_top (eq. 7) = {} mm, gamma = {}, Bo = {:.3} (<f> near the bottom {:.3e} N)",
+        r.snapshots,
+        r.window.0,
+        r.window.1,
+        r.rs_minus_rc_top
+            .map_or("n/a".into(), |v| format!("{:.2}", v * 1e3)),
+        r.top.map_or("n/a".into(), |t| format!(
+            "{:.2} ± {:.2}",
+            t.width * 1e3,
+            t.width_error * 1e3
+        )),
+        pm(r.beta, 1.0),
+        pm(r.ries_width_top, 1e3),
+        pm(r.ries_gamma, 1.0),
+        r.bond_number,
+        r.mean_force_bottom
+    )
+}
+
+/// `shearband analyze`: fields averaged over saved states, then the fits.
+fn analyze_states(
+    states: &[PathBuf],
+    out: &std::path::Path,
+    fit_range: (f64, f64),
+) -> anyhow::Result<()> {
+    use shearband::measure::analysis::{analyze, radius_moments};
+    use shearband::measure::fields::{FieldAverage, Grid};
+    use shearband::measure::profile::surface_height;
+    let mut avg: Option<FieldAverage> = None;
+    let mut last = None;
+    for path in states {
+        let sim = Snapshot::load(path)?.into_simulation();
+        let (a0, _) = radius_moments(&sim.particles);
+        avg.get_or_insert_with(|| {
+            FieldAverage::new(Grid::new(
+                &sim,
+                2.0 * a0,
+                shearband::prepare::bed_height(&sim.particles),
+            ))
+        })
+        .accumulate(&sim);
+        last = Some(sim);
+    }
+    let (Some(avg), Some(sim)) = (avg, last) else {
+        bail!("analyze needs at least one state file");
+    };
+    let results = analyze(
+        &avg,
+        &sim.law,
+        radius_moments(&sim.particles),
+        sim.cell.split_radius,
+        surface_height(&sim),
+        fit_range,
+    );
+    results.write(out, &avg.fields())?;
+    println!("{}", results_line(&results));
+    println!("results: {}/results.json", out.display());
     Ok(())
 }
 

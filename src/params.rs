@@ -45,6 +45,13 @@ pub struct RecordSettings {
     pub surface_depth: f64,
     /// A checkpoint every this many simulated seconds (0: none).
     pub checkpoint_every: f64,
+    /// The time-averaged fields of a run start after this fraction of its duration
+    /// (the steady-state window is the rest).
+    pub average_after: f64,
+    /// Size of the toroidal bins of the fields, in mean diameters.
+    pub field_bin: f64,
+    /// z/H range of the eq. (6) and (7) fits.
+    pub fit_range: (f64, f64),
 }
 
 impl Default for RecordSettings {
@@ -56,6 +63,9 @@ impl Default for RecordSettings {
             profile_window: 1.0,
             surface_depth: 1.5,
             checkpoint_every: 1.0,
+            average_after: 0.5,
+            field_bin: 1.0,
+            fit_range: (0.1, 1.0),
         }
     }
 }
@@ -349,6 +359,24 @@ impl Params {
                 "record.checkpoint_every",
                 r.checkpoint_every,
                 "must be a finite number >= 0 (0 disables checkpoints)",
+            );
+        }
+        if !(r.average_after >= 0.0 && r.average_after < 1.0) {
+            return fail("record.average_after", r.average_after, "must be in [0, 1)");
+        }
+        if !(r.field_bin.is_finite() && r.field_bin >= 0.5) {
+            return fail(
+                "record.field_bin",
+                r.field_bin,
+                "must be >= 0.5 mean diameters",
+            );
+        }
+        let (lo, hi) = r.fit_range;
+        if !(lo >= 0.0 && lo < hi && hi <= 1.0) {
+            return fail(
+                "record.fit_range",
+                lo,
+                &format!("must be [lo, hi] with 0 <= lo < hi <= 1 (got [{lo}, {hi}])"),
             );
         }
         if r.force_every == 0 {

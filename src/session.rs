@@ -11,7 +11,9 @@ use std::time::Instant;
 
 use anyhow::Context;
 
-use crate::measure::profile::{BandFit, SurfaceProfile};
+use crate::measure::analysis::{Results, analyze, radius_moments};
+use crate::measure::fields::{BinFields, FieldAverage, Grid};
+use crate::measure::profile::{BandFit, SurfaceProfile, surface_height};
 use crate::measure::stats::{Stats, stats};
 use crate::params::Params;
 use crate::prepare::{bed_height, start_shear};
@@ -119,6 +121,10 @@ pub struct Session {
     checkpoint: Option<PathBuf>,
     next_checkpoint: f64,
     stop: Option<Arc<AtomicBool>>,
+    /// Time-averaged fields (created once `average_from` is reached).
+    fields: Option<FieldAverage>,
+    /// Start of the averaging window [s].
+    average_from: f64,
     started: Instant,
     last_frame: (Instant, u64),
     last_band: Option<BandFit>,
@@ -164,7 +170,7 @@ impl Session {
             .take()
             .context("this state file is a bed or final state, not a run checkpoint")?;
         let sim = checkpoint.into_simulation();
-        Ok(Self::assemble(
+        let mut s = Self::assemble(
             state.params,
             sim,
             recorder,
@@ -173,7 +179,10 @@ impl Session {
             state.frames,
             state.next_checkpoint,
             false,
-        ))
+        );
+        s.fields = state.fields;
+        s.average_from = state.average_from;
+        Ok(s)
     }
 
     #[allow(clippy::too_many_arguments)]
@@ -211,6 +220,8 @@ impl Session {
             checkpoint: None,
             next_checkpoint,
             stop: None,
+            fields: None,
+            average_from: 0.0,
             started: Instant::now(),
             last_frame: (Instant::now(), 0),
             last_band: None,
@@ -239,6 +250,8 @@ impl Session {
             profile: self.profile.clone(),
             frames: self.frames,
             next_checkpoint: self.next_checkpoint,
+            fields: self.fields.clone(),
+            average_from: self.average_from,
         });
         snap.save(path)
             .with_context(|| format!("writing checkpoint {}", path.display()))
@@ -311,6 +324,11 @@ impl Session {
 
     fn begin_segment(&mut self) {
         if self.params_changed {
+            if self.segment.is_some() {
+                // A new segment of an interactive session: average it on its own.
+                self.fields = None;
+                self.average_from = self.sim.time;
+            }
             start_shear(&mut self.sim, &self.params);
             self.profile.clear();
             self.params_changed = false;
@@ -407,6 +425,16 @@ impl Session {
         let band = profile.fit();
         self.last_band = band.or(self.last_band);
         self.last_stats = stats(&self.sim, mean_radius);
+        if self.sim.time >= self.average_from {
+            let sim = &self.sim;
+            let params = &self.params;
+            self.fields
+                .get_or_insert_with(|| {
+                    let size = params.record.field_bin * 2.0 * mean_radius;
+                    FieldAverage::new(Grid::new(sim, size, bed_height(&sim.particles)))
+                })
+                .accumulate(sim);
+        }
         let Some(recorder) = self.recorder.as_mut() else {
             self.frames += 1;
             return;
@@ -432,6 +460,21 @@ impl Session {
         };
         recorder.offer(frame);
         self.frames += 1;
+    }
+
+    /// Analyzes the time-averaged fields of the window so far (None before it starts).
+    pub fn results(&self) -> Option<(Results, Vec<BinFields>)> {
+        let fields = self.fields.as_ref()?;
+        let p = &self.params;
+        let results = analyze(
+            fields,
+            &self.sim.law,
+            radius_moments(&self.sim.particles),
+            self.sim.cell.split_radius,
+            surface_height(&self.sim),
+            p.record.fit_range,
+        );
+        Some((results, fields.fields()))
     }
 
     /// The latest band fit of the surface profile.

@@ -12,6 +12,7 @@ use serde::{Deserialize, Serialize};
 use crate::contact::{ContactLaw, ContactState};
 use crate::forces::Environment;
 use crate::geometry::Cell;
+use crate::measure::fields::FieldAverage;
 use crate::measure::profile::SurfaceProfile;
 use crate::neighbor::Pair;
 use crate::params::Params;
@@ -80,6 +81,9 @@ pub struct SessionState {
     pub frames: u64,
     /// Simulated time of the next periodic checkpoint [s].
     pub next_checkpoint: f64,
+    /// Time-averaged fields so far, and the time their window starts [s].
+    pub fields: Option<FieldAverage>,
+    pub average_from: f64,
 }
 
 impl Snapshot {

@@ -168,6 +168,91 @@ pub fn fit_erf_profile(r: &[f64], w: &[f64], sigma: Option<&[f64]>) -> Option<Fi
     Some(f)
 }
 
+/// Central-difference gradient for models whose derivative is awkward in closed form.
+fn numeric_gradient(f: impl Fn(&[f64]) -> f64, p: &[f64], g: &mut [f64]) {
+    let mut q = p.to_vec();
+    for k in 0..p.len() {
+        let h = 1e-6 * p[k].abs().max(1e-6);
+        q[k] = p[k] + h;
+        let up = f(&q);
+        q[k] = p[k] - h;
+        let down = f(&q);
+        q[k] = p[k];
+        g[k] = (up - down) / (2.0 * h);
+    }
+}
+
+/// Unger's eq. (6): the height z at which the band centre is at Rc,
+/// z = H − Rc·{1 − (Rs/Rc)·[1 − (H/Rs)^β]}^{1/β}; x = Rc [m], parameter [β].
+pub struct UngerPosition {
+    /// Filling height H [m].
+    pub height: f64,
+    /// Split radius Rs [m].
+    pub split: f64,
+}
+
+impl Model for UngerPosition {
+    fn value(&self, rc: f64, p: &[f64]) -> f64 {
+        let beta = p[0];
+        let inner = 1.0 - self.split / rc * (1.0 - (self.height / self.split).powf(beta));
+        self.height - rc * inner.max(0.0).powf(1.0 / beta)
+    }
+    fn gradient(&self, rc: f64, p: &[f64], g: &mut [f64]) {
+        numeric_gradient(|q| self.value(rc, q), p, g);
+    }
+}
+
+/// Ries' eq. (7): W(z) = W_top·[1 − (1 − z/H)²]^γ; x = z/H, parameters [W_top, γ].
+pub struct RiesWidth;
+
+impl Model for RiesWidth {
+    fn value(&self, x: f64, p: &[f64]) -> f64 {
+        let base = (1.0 - (1.0 - x).powi(2)).max(0.0);
+        p[0] * base.powf(p[1])
+    }
+    fn gradient(&self, x: f64, p: &[f64], g: &mut [f64]) {
+        let base = (1.0 - (1.0 - x).powi(2)).max(1e-300);
+        let v = base.powf(p[1]);
+        g[0] = v;
+        g[1] = p[0] * v * base.ln();
+    }
+}
+
+/// The tail of eq. (9) in logarithmic form: ln P(f*) = c − (f*/f0)^α; parameters
+/// [c, f0, α].
+pub struct StretchedExpTail;
+
+impl Model for StretchedExpTail {
+    fn value(&self, x: f64, p: &[f64]) -> f64 {
+        p[0] - (x / p[1]).powf(p[2])
+    }
+    fn gradient(&self, x: f64, p: &[f64], g: &mut [f64]) {
+        let u = x / p[1];
+        let v = u.powf(p[2]);
+        g[0] = 1.0;
+        g[1] = v * p[2] / p[1];
+        g[2] = -v * u.ln();
+    }
+}
+
+/// Fits eq. (9) to a normalised force PDF: bins (f*, P) with P > 0 and f* >= `tail_from`;
+/// returns [c, f0, α] with errors. Each bin is weighted by its Poisson error on ln P,
+/// σ = 1/√count.
+pub fn fit_stretched_tail(f: &[f64], pdf: &[f64], counts: &[f64], tail_from: f64) -> Option<Fit> {
+    let mut x = Vec::new();
+    let mut y = Vec::new();
+    let mut s = Vec::new();
+    for ((&f, &p), &c) in f.iter().zip(pdf).zip(counts) {
+        if f >= tail_from && p > 0.0 && c >= 1.0 {
+            x.push(f);
+            y.push(p.ln());
+            s.push(1.0 / c.sqrt());
+        }
+    }
+    let c0 = y.first().copied()? + 1.0;
+    fit(&StretchedExpTail, &x, &y, Some(&s), &[c0, 1.4, 1.6])
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -195,5 +280,92 @@ mod tests {
         }
         assert!((f.params[2] - truth[2]).abs() < 1e-3);
         assert!((f.params[3] - truth[3]).abs() < 1.5e-3);
+    }
+
+    /// Gaussian noise by Box-Muller (keeps the test free of extra dependencies).
+    fn gauss(rng: &mut impl Rng) -> f64 {
+        let (u, v): (f64, f64) = (rng.random::<f64>().max(1e-300), rng.random());
+        (-2.0 * u.ln()).sqrt() * (std::f64::consts::TAU * v).cos()
+    }
+
+    #[test]
+    fn unger_fit_recovers_beta() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        let model = UngerPosition {
+            height: 0.0365,
+            split: 0.085,
+        };
+        let beta = 2.4;
+        // Rc from Rc(top) = Rs·(1 − (H/Rs)^β) up to Rs; z from the model plus 0.3 mm noise.
+        let rc_top = 0.085 * (1.0 - (0.0365f64 / 0.085).powf(beta));
+        let rc: Vec<f64> = (0..30)
+            .map(|k| rc_top + (0.085 - rc_top) * k as f64 / 30.0)
+            .collect();
+        let z: Vec<f64> = rc
+            .iter()
+            .map(|&r| model.value(r, &[beta]) + 3e-4 * gauss(&mut rng))
+            .collect();
+        let f = fit(&model, &rc, &z, None, &[2.5]).unwrap();
+        assert!(
+            (f.params[0] - beta).abs() < 3.0 * f.errors[0] + 0.02,
+            "{f:?}"
+        );
+        assert!(f.errors[0] < 0.1);
+    }
+
+    #[test]
+    fn ries_fit_recovers_width_and_exponent() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(12);
+        let truth = [0.0117, 0.507];
+        let x: Vec<f64> = (1..=20).map(|k| 0.1 + 0.9 * k as f64 / 20.0).collect();
+        let y: Vec<f64> = x
+            .iter()
+            .map(|&x| RiesWidth.value(x, &truth) * (1.0 + 0.02 * gauss(&mut rng)))
+            .collect();
+        let f = fit(&RiesWidth, &x, &y, None, &[0.01, 0.5]).unwrap();
+        for (k, t) in truth.iter().enumerate() {
+            assert!((f.params[k] - t).abs() < 4.0 * f.errors[k], "{f:?}");
+        }
+        assert!((f.params[0] - truth[0]).abs() < 4e-4 && (f.params[1] - truth[1]).abs() < 0.06);
+    }
+
+    #[test]
+    fn stretched_exponential_tail_recovers_alpha_and_f0() {
+        // Samples of P(f) ∝ exp(−(f/f0)^α) by rejection from an exponential envelope.
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(13);
+        let (f0, alpha) = (1.4, 1.6);
+        let mut samples = Vec::new();
+        while samples.len() < 200_000 {
+            let f = -rng.random::<f64>().max(1e-300).ln() * 2.0;
+            let envelope = (-f / 2.0).exp();
+            let target = (-(f / f0).powf(alpha)).exp();
+            if rng.random::<f64>() * envelope * 1.6 < target {
+                samples.push(f);
+            }
+        }
+        let width = 0.1;
+        let bins = 60;
+        let mut counts = vec![0.0; bins];
+        for &f in &samples {
+            let b = (f / width) as usize;
+            if b < bins {
+                counts[b] += 1.0;
+            }
+        }
+        let n = samples.len() as f64;
+        let centres: Vec<f64> = (0..bins).map(|b| (b as f64 + 0.5) * width).collect();
+        let pdf: Vec<f64> = counts.iter().map(|c| c / (n * width)).collect();
+        let fit = fit_stretched_tail(&centres, &pdf, &counts, 1.0).unwrap();
+        let (got_f0, got_alpha) = (fit.params[1], fit.params[2]);
+        assert!(
+            (got_f0 - f0).abs() < 0.05,
+            "f0 = {got_f0} ± {}",
+            fit.errors[1]
+        );
+        assert!(
+            (got_alpha - alpha).abs() < 0.08,
+            "alpha = {got_alpha} ± {}",
+            fit.errors[2]
+        );
     }
 }

@@ -1,5 +1,7 @@
 //! Measurement: what is computed from the simulated state (profiles, fits, statistics).
 
+pub mod analysis;
+pub mod fields;
 pub mod fit;
 pub mod profile;
 pub mod stats;

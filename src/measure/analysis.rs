@@ -1,0 +1,353 @@
+//! From time-averaged fields to the numbers the paper reports: the band at every height
+//! (eq. 5), Unger's β (eq. 6), Ries' W_top and γ (eq. 7), the global Bond number (eq. 4) and
+//! the contact statistics inside the band against pressure (eq. 8, Figs. 10-13).
+
+use serde::{Deserialize, Serialize};
+
+use crate::contact::ContactLaw;
+use crate::measure::fields::{BinFields, FieldAverage};
+use crate::measure::fit::{RiesWidth, UngerPosition, fit, fit_erf_profile};
+use crate::measure::stats::global_bond_number;
+use crate::particles::Particles;
+
+/// Eq. (5) fitted at one height.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct BandAtHeight {
+    /// Height of the bin row [m].
+    pub z: f64,
+    pub a1: f64,
+    pub a2: f64,
+    /// Band centre Rc and width W with one-sigma errors [m].
+    pub rc: f64,
+    pub rc_error: f64,
+    pub width: f64,
+    pub width_error: f64,
+}
+
+/// Contact statistics of the band bins of one height (one pressure level).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct PressureLevel {
+    pub z: f64,
+    /// Pressure from the contact stress [Pa].
+    pub pressure: f64,
+    /// ⟨f⟩, ⟨f_pos⟩, ⟨f_neg⟩ [N].
+    pub mean_force: f64,
+    pub mean_positive_force: f64,
+    pub mean_negative_force: f64,
+    /// Eq. (8) with the measured φ and C, g2 = 1: 4π⟨a²⟩p/(φ·C) [N].
+    pub eq8_mean_force: f64,
+    pub positive_fraction: f64,
+    pub negative_fraction: f64,
+    /// ⟨δ⟩ [m] and ⟨δ⟩/δmax^p of two mean particles.
+    pub mean_overlap: f64,
+    pub mean_overlap_over_delta_star: f64,
+    pub coordination: f64,
+    pub volume_fraction: f64,
+    /// Touching contacts counted (over all snapshots).
+    pub contacts: f64,
+}
+
+/// Everything [`analyze`] derives, SI units.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Results {
+    /// Averaging window [s] and snapshots in it.
+    pub window: (f64, f64),
+    pub snapshots: u64,
+    /// Filling height H used for z/H [m], mean diameter ⟨d⟩ [m], split radius Rs [m].
+    pub fill_height: f64,
+    pub mean_diameter: f64,
+    pub split_radius: f64,
+    /// Eq. (5) at every height with a fit.
+    pub bands: Vec<BandAtHeight>,
+    /// The highest of them (the top surface, Fig. 6) and Rs − Rc there [m].
+    pub top: Option<BandAtHeight>,
+    pub rs_minus_rc_top: Option<f64>,
+    /// z/H range of the eq. (6) and (7) fits.
+    pub fit_range: (f64, f64),
+    /// Eq. (6): β ± error.
+    pub beta: Option<(f64, f64)>,
+    /// Eq. (7): W_top ± error [m], γ ± error.
+    pub ries_width_top: Option<(f64, f64)>,
+    pub ries_gamma: Option<(f64, f64)>,
+    /// ⟨f⟩ within two mean diameters of the bottom [N], f_m at δmax^p [N], Bo (eq. 4).
+    pub mean_force_bottom: f64,
+    pub max_pull_off_force: f64,
+    pub bond_number: f64,
+    /// Statistics inside the band (|r − Rc(z)| <= W(z)) per height.
+    pub band_levels: Vec<PressureLevel>,
+}
+
+/// Mean radius ⟨a⟩ and mean squared radius ⟨a²⟩ of the mobile particles [m, m²].
+pub fn radius_moments(p: &Particles) -> (f64, f64) {
+    let (mut n, mut a, mut a2) = (0.0f64, 0.0, 0.0);
+    for i in (0..p.len()).filter(|&i| p.is_mobile(i)) {
+        n += 1.0;
+        a += p.radius[i];
+        a2 += p.radius[i] * p.radius[i];
+    }
+    (a / n.max(1.0), a2 / n.max(1.0))
+}
+
+/// Analyzes averaged fields. `height` is the filling height H [m], `radii` the moments
+/// (⟨a⟩, ⟨a²⟩) of [`radius_moments`], `law` the contact law (for f_m), `fit_range` the
+/// z/H range of the eq. (6)-(7) fits.
+pub fn analyze(
+    avg: &FieldAverage,
+    law: &ContactLaw,
+    radii: (f64, f64),
+    split_radius: f64,
+    height: f64,
+    fit_range: (f64, f64),
+) -> Results {
+    let (mean_radius, a2_mean) = radii;
+    let g = avg.grid;
+    let fields = avg.fields();
+    let row = |iz: usize| &fields[iz * g.nr..(iz + 1) * g.nr];
+    let d = 2.0 * mean_radius;
+    // Rows whose centre lies inside the bed: eq. (5) per height.
+    let mut bands = Vec::new();
+    for iz in 0..g.nz {
+        let bins: Vec<&BinFields> = row(iz).iter().filter(|b| b.samples >= 3.0).collect();
+        let z = (iz as f64 + 0.5) * g.size;
+        if bins.len() < g.nr / 2 || z > height - 0.5 * d {
+            continue;
+        }
+        let r: Vec<f64> = bins.iter().map(|b| b.r).collect();
+        let w: Vec<f64> = bins.iter().map(|b| b.omega).collect();
+        if let Some(f) = fit_erf_profile(&r, &w, None) {
+            let (lo, hi) = (r[0], r[r.len() - 1]);
+            if f.params[2] > lo && f.params[2] < hi && f.params[3] < hi - lo {
+                bands.push(BandAtHeight {
+                    z,
+                    a1: f.params[0],
+                    a2: f.params[1],
+                    rc: f.params[2],
+                    rc_error: f.errors[2],
+                    width: f.params[3],
+                    width_error: f.errors[3],
+                });
+            }
+        }
+    }
+    let top = bands.last().copied();
+    let in_range: Vec<&BandAtHeight> = bands
+        .iter()
+        .filter(|b| {
+            let x = b.z / height;
+            x >= fit_range.0 && x <= fit_range.1
+        })
+        .collect();
+    let beta = {
+        let model = UngerPosition {
+            height,
+            split: split_radius,
+        };
+        let rc: Vec<f64> = in_range.iter().map(|b| b.rc).collect();
+        let z: Vec<f64> = in_range.iter().map(|b| b.z).collect();
+        fit(&model, &rc, &z, None, &[2.5]).map(|f| (f.params[0], f.errors[0]))
+    };
+    let ries = {
+        let x: Vec<f64> = in_range.iter().map(|b| b.z / height).collect();
+        let w: Vec<f64> = in_range.iter().map(|b| b.width).collect();
+        let w0 = top.map_or(0.01, |t| t.width);
+        fit(&RiesWidth, &x, &w, None, &[w0, 0.5])
+    };
+
+    // Global Bond number: ⟨f⟩ of the contacts within two mean diameters of the bottom.
+    let (mut fsum, mut fcount) = (0.0, 0.0);
+    for b in &fields {
+        if b.z < 2.0 * d {
+            fsum += b.mean_force * b.contacts;
+            fcount += b.contacts;
+        }
+    }
+    let mean_force_bottom = if fcount > 0.0 { fsum / fcount } else { 0.0 };
+    let max_pull_off_force = law.max_pull_off_force(mean_radius);
+    let bond_number = if mean_force_bottom > 0.0 {
+        global_bond_number(law, mean_radius, mean_force_bottom)
+    } else {
+        0.0
+    };
+
+    // Statistics inside the band, height by height.
+    let delta_star = law.delta_star(mean_radius);
+    let band_levels = bands
+        .iter()
+        .map(|band| {
+            let iz = (band.z / g.size) as usize;
+            let bins: Vec<&BinFields> = row(iz)
+                .iter()
+                .filter(|b| (b.r - band.rc).abs() <= band.width && b.contacts > 0.0)
+                .collect();
+            level(band.z, &bins, a2_mean, delta_star, &g, iz)
+        })
+        .collect();
+
+    Results {
+        window: avg.window,
+        snapshots: avg.snapshots,
+        fill_height: height,
+        mean_diameter: d,
+        split_radius,
+        rs_minus_rc_top: top.map(|t| split_radius - t.rc),
+        top,
+        bands,
+        fit_range,
+        beta,
+        ries_width_top: ries.as_ref().map(|f| (f.params[0], f.errors[0])),
+        ries_gamma: ries.as_ref().map(|f| (f.params[1], f.errors[1])),
+        mean_force_bottom,
+        max_pull_off_force,
+        bond_number,
+        band_levels,
+    }
+}
+
+/// Contact-weighted averages over some bins of one row.
+fn level(
+    z: f64,
+    bins: &[&BinFields],
+    a2_mean: f64,
+    delta_star: f64,
+    grid: &crate::measure::fields::Grid,
+    iz: usize,
+) -> PressureLevel {
+    let contacts: f64 = bins.iter().map(|b| b.contacts).sum();
+    if contacts == 0.0 {
+        return PressureLevel {
+            z,
+            ..PressureLevel::default()
+        };
+    }
+    let by_contacts =
+        |f: fn(&BinFields) -> f64| bins.iter().map(|b| f(b) * b.contacts).sum::<f64>() / contacts;
+    let volumes: Vec<f64> = bins
+        .iter()
+        .map(|b| grid.volume(iz * grid.nr + ((b.r - grid.r0) / grid.size) as usize))
+        .collect();
+    let vsum: f64 = volumes.iter().sum();
+    let by_volume = |f: fn(&BinFields) -> f64| {
+        bins.iter()
+            .zip(&volumes)
+            .map(|(b, v)| f(b) * v)
+            .sum::<f64>()
+            / vsum
+    };
+    let positive = bins
+        .iter()
+        .map(|b| b.positive_fraction * b.contacts)
+        .sum::<f64>();
+    let negative = bins
+        .iter()
+        .map(|b| b.negative_fraction * b.contacts)
+        .sum::<f64>();
+    let weighted_sign = |f: fn(&BinFields) -> f64, frac: fn(&BinFields) -> f64, total: f64| {
+        if total > 0.0 {
+            bins.iter()
+                .map(|b| f(b) * frac(b) * b.contacts)
+                .sum::<f64>()
+                / total
+        } else {
+            0.0
+        }
+    };
+    let pressure = by_volume(|b| b.pressure);
+    let phi = by_volume(|b| b.volume_fraction);
+    let coordination = by_contacts(|b| b.coordination);
+    let mean_overlap = by_contacts(|b| b.mean_overlap);
+    PressureLevel {
+        z,
+        pressure,
+        mean_force: by_contacts(|b| b.mean_force),
+        mean_positive_force: weighted_sign(
+            |b| b.mean_positive_force,
+            |b| b.positive_fraction,
+            positive,
+        ),
+        mean_negative_force: weighted_sign(
+            |b| b.mean_negative_force,
+            |b| b.negative_fraction,
+            negative,
+        ),
+        eq8_mean_force: if phi > 0.0 && coordination > 0.0 {
+            4.0 * std::f64::consts::PI * a2_mean * pressure / (phi * coordination)
+        } else {
+            0.0
+        },
+        positive_fraction: positive / contacts,
+        negative_fraction: negative / contacts,
+        mean_overlap,
+        mean_overlap_over_delta_star: mean_overlap / delta_star,
+        coordination,
+        volume_fraction: phi,
+        contacts,
+    }
+}
+
+impl Results {
+    /// Writes `results.json` and CSV tables (`bands.csv`, `band_levels.csv`) into `dir`.
+    pub fn write(&self, dir: &std::path::Path, fields: &[BinFields]) -> std::io::Result<()> {
+        std::fs::create_dir_all(dir)?;
+        let json = serde_json::to_string_pretty(self).map_err(std::io::Error::other)?;
+        std::fs::write(dir.join("results.json"), json)?;
+        let mut bands = String::from(
+            "# eq. (5) per height; SI units (m)\nz_m,z_over_H,rc_m,rc_err_m,w_m,w_err_m,a1,a2\n",
+        );
+        for b in &self.bands {
+            bands += &format!(
+                "{},{},{},{},{},{},{},{}\n",
+                b.z,
+                b.z / self.fill_height,
+                b.rc,
+                b.rc_error,
+                b.width,
+                b.width_error,
+                b.a1,
+                b.a2
+            );
+        }
+        std::fs::write(dir.join("bands.csv"), bands)?;
+        let mut levels = String::from(
+            "# inside the band |r - Rc(z)| <= W(z); forces N, pressure Pa, overlap m\n\
+             z_m,pressure_pa,mean_force_n,eq8_mean_force_n,mean_positive_force_n,mean_negative_force_n,\
+             positive_fraction,negative_fraction,mean_overlap_m,mean_overlap_over_delta_star,coordination,volume_fraction,contacts\n",
+        );
+        for l in &self.band_levels {
+            levels += &format!(
+                "{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
+                l.z,
+                l.pressure,
+                l.mean_force,
+                l.eq8_mean_force,
+                l.mean_positive_force,
+                l.mean_negative_force,
+                l.positive_fraction,
+                l.negative_fraction,
+                l.mean_overlap,
+                l.mean_overlap_over_delta_star,
+                l.coordination,
+                l.volume_fraction,
+                l.contacts
+            );
+        }
+        std::fs::write(dir.join("band_levels.csv"), levels)?;
+        let mut table = String::from(
+            "# time-averaged toroidal fields; SI units\n\
+             r_m,z_m,volume_fraction,omega_over_Omega,pressure_pa,coordination,mean_force_n,samples\n",
+        );
+        for b in fields {
+            table += &format!(
+                "{},{},{},{},{},{},{},{}\n",
+                b.r,
+                b.z,
+                b.volume_fraction,
+                b.omega,
+                b.pressure,
+                b.coordination,
+                b.mean_force,
+                b.samples
+            );
+        }
+        std::fs::write(dir.join("fields.csv"), table)
+    }
+}

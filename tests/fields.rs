@@ -1,0 +1,112 @@
+//! Coarse-grained fields of known states: rigid rotation and a hydrostatic settled bed.
+
+use std::sync::OnceLock;
+
+use glam::DVec3;
+use shearband::measure::fields::{FieldAverage, Grid};
+use shearband::params::Params;
+use shearband::particles::Kind;
+use shearband::prepare::{bed_height, prepare_bed};
+use shearband::simulation::Simulation;
+
+fn bed() -> &'static (Params, Simulation) {
+    static BED: OnceLock<(Params, Simulation)> = OnceLock::new();
+    BED.get_or_init(|| {
+        let params = Params::load("teaching").unwrap();
+        let (sim, _) = prepare_bed(&params);
+        (params, sim)
+    })
+}
+
+fn grid(sim: &Simulation) -> Grid {
+    let d = 2.0 * sim.particles.radius.iter().sum::<f64>() / sim.particles.len() as f64;
+    Grid::new(sim, d, bed_height(&sim.particles))
+}
+
+#[test]
+fn rigid_rotation_gives_omega_equal_to_the_wall_rate() {
+    let (_, bed) = bed();
+    let mut sim = bed.clone();
+    let omega = 0.3;
+    sim.env.omega = omega;
+    let p = &mut sim.particles;
+    for i in 0..p.len() {
+        p.vel[i] = DVec3::new(-omega * p.pos[i].y, omega * p.pos[i].x, 0.0);
+    }
+    let mut avg = FieldAverage::new(grid(&sim));
+    avg.accumulate(&sim);
+    avg.accumulate(&sim);
+    let mut bins = 0;
+    for b in avg.fields().iter().filter(|b| b.samples > 0.0) {
+        assert!(
+            (b.omega - 1.0).abs() < 1e-12,
+            "omega/Omega = {} at r = {}",
+            b.omega,
+            b.r
+        );
+        bins += 1;
+    }
+    assert!(bins > 50);
+}
+
+#[test]
+fn settled_bed_is_hydrostatic() {
+    // σ_zz(z) = ρ g ∫_z^H φ(z') dz' (the weight above, per area), within 5 % in the bulk.
+    let (params, sim) = bed();
+    let g = grid(sim);
+    let mut avg = FieldAverage::new(g);
+    avg.accumulate(sim);
+    let fields = avg.fields();
+    let rho = params.material.density;
+    let gravity = params.drive.gravity;
+    // Row averages over the interior (two bins away from each cylinder), volume weighted.
+    let row = |iz: usize, f: &dyn Fn(&shearband::measure::fields::BinFields) -> f64| {
+        let (mut s, mut v) = (0.0, 0.0);
+        for ir in 2..g.nr - 2 {
+            let k = iz * g.nr + ir;
+            s += f(&fields[k]) * g.volume(k);
+            v += g.volume(k);
+        }
+        s / v
+    };
+    let phi: Vec<f64> = (0..g.nz)
+        .map(|iz| row(iz, &|b| b.volume_fraction))
+        .collect();
+    let sigma: Vec<f64> = (0..g.nz)
+        .map(|iz| row(iz, &|b| b.vertical_stress))
+        .collect();
+    let bulk_phi = phi[2..g.nz - 3].iter().sum::<f64>() / (g.nz - 5) as f64;
+    assert!(bulk_phi > 0.5 && bulk_phi < 0.7, "phi = {bulk_phi}");
+    let mut checked = 0;
+    for iz in 2..g.nz.saturating_sub(3) {
+        // Weight above the row centre: half the row itself plus every row above.
+        let above: f64 = 0.5 * phi[iz] + phi[iz + 1..].iter().sum::<f64>();
+        let expected = rho * gravity * above * g.size;
+        let rel = (sigma[iz] - expected) / expected;
+        println!(
+            "z = {:.4} m: sigma_zz = {:.1} Pa, weight above = {:.1} Pa ({:+.2} %)",
+            g.centre(iz * g.nr).1,
+            sigma[iz],
+            expected,
+            100.0 * rel
+        );
+        assert!(
+            rel.abs() < 0.05,
+            "z = {:.4} m: sigma_zz {:.1} Pa vs {:.1} Pa",
+            g.centre(iz * g.nr).1,
+            sigma[iz],
+            expected
+        );
+        checked += 1;
+    }
+    assert!(checked >= 3);
+    // Glued particles carry no field samples.
+    let glued = sim
+        .particles
+        .kind
+        .iter()
+        .filter(|k| **k != Kind::Mobile)
+        .count();
+    let samples: f64 = fields.iter().map(|b| b.samples).sum();
+    assert!(samples <= (sim.particles.len() - glued) as f64);
+}
