@@ -110,3 +110,34 @@ fn settled_bed_is_hydrostatic() {
     let samples: f64 = fields.iter().map(|b| b.samples).sum();
     assert!(samples <= (sim.particles.len() - glued) as f64);
 }
+
+#[test]
+fn force_pdf_is_normalised_and_has_unit_mean() {
+    // Whatever the histogram unit, ∫P(f*)df* = 1 and ⟨f*⟩ = 1 up to the bin width.
+    use shearband::measure::distributions::{BINS, Class, HIGH, LOW};
+    let (_, sim) = bed();
+    let mut avg = FieldAverage::new(grid(sim));
+    avg.accumulate(sim);
+    let all: Vec<usize> = (0..avg.grid.len()).collect();
+    let d = avg.forces.distribution(&all, Class::All);
+    assert!(d.contacts > 1000.0);
+    let width = d.f_star[1] - d.f_star[0];
+    let norm: f64 = d.pdf.iter().map(|p| p * width).sum();
+    let mean: f64 = d
+        .f_star
+        .iter()
+        .zip(&d.pdf)
+        .map(|(f, p)| f * p * width)
+        .sum();
+    assert!((norm - 1.0).abs() < 1e-9, "norm {norm}");
+    assert!(
+        (mean - 1.0).abs() < 0.5 * width,
+        "mean f* {mean}, bin width {width}"
+    );
+    assert!(d.f_star.len() == BINS && HIGH > LOW);
+    // A bed at rest has no strain rate: no contact is assigned to an eigendirection.
+    assert_eq!(
+        avg.forces.distribution(&all, Class::Compressive).contacts,
+        0.0
+    );
+}

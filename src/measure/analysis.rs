@@ -5,8 +5,9 @@
 use serde::{Deserialize, Serialize};
 
 use crate::contact::ContactLaw;
+use crate::measure::distributions::{Class, Distribution};
 use crate::measure::fields::{BinFields, FieldAverage};
-use crate::measure::fit::{RiesWidth, UngerPosition, fit, fit_erf_profile};
+use crate::measure::fit::{RiesWidth, UngerPosition, fit, fit_erf_profile, fit_stretched_tail};
 use crate::measure::stats::global_bond_number;
 use crate::particles::Particles;
 
@@ -45,6 +46,25 @@ pub struct PressureLevel {
     pub volume_fraction: f64,
     /// Touching contacts counted (over all snapshots).
     pub contacts: f64,
+    /// f' = ⟨f_i⟩ − ⟨f⟩ along the compressive, tensile and neutral axes [N] (Fig. 18).
+    pub f_prime_compressive: f64,
+    pub f_prime_tensile: f64,
+    pub f_prime_neutral: f64,
+    /// Eq. (9) fitted to the tail (f* >= 1) of this level's PDF: α, f0 (Fig. 16).
+    pub alpha: Option<f64>,
+    pub f0: Option<f64>,
+}
+
+/// PDFs of f* = f/⟨f⟩ inside the band at high pressure (z < H/2), per class (Figs. 19-20).
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct BandPdfs {
+    pub all: Distribution,
+    pub compressive: Distribution,
+    pub tensile: Distribution,
+    pub neutral: Distribution,
+    /// Eq. (9) tail fit of `all`: (α, error), (f0, error).
+    pub alpha: Option<(f64, f64)>,
+    pub f0: Option<(f64, f64)>,
 }
 
 /// Everything [`analyze`] derives, SI units.
@@ -75,6 +95,8 @@ pub struct Results {
     pub bond_number: f64,
     /// Statistics inside the band (|r − Rc(z)| <= W(z)) per height.
     pub band_levels: Vec<PressureLevel>,
+    /// Force PDFs inside the band below half the filling height.
+    pub band_pdfs: BandPdfs,
 }
 
 /// Mean radius ⟨a⟩ and mean squared radius ⟨a²⟩ of the mobile particles [m, m²].
@@ -171,17 +193,54 @@ pub fn analyze(
 
     // Statistics inside the band, height by height.
     let delta_star = law.delta_star(mean_radius);
+    let band_bins = |band: &BandAtHeight| -> Vec<usize> {
+        let iz = (band.z / g.size) as usize;
+        (iz * g.nr..(iz + 1) * g.nr)
+            .filter(|&k| (fields[k].r - band.rc).abs() <= band.width && fields[k].contacts > 0.0)
+            .collect()
+    };
+    let hist = &avg.forces;
     let band_levels = bands
         .iter()
         .map(|band| {
             let iz = (band.z / g.size) as usize;
-            let bins: Vec<&BinFields> = row(iz)
-                .iter()
-                .filter(|b| (b.r - band.rc).abs() <= band.width && b.contacts > 0.0)
-                .collect();
-            level(band.z, &bins, a2_mean, delta_star, &g, iz)
+            let keys = band_bins(band);
+            let bins: Vec<&BinFields> = keys.iter().map(|&k| &fields[k]).collect();
+            let mut l = level(band.z, &bins, a2_mean, delta_star, &g, iz);
+            let all = hist.distribution(&keys, Class::All);
+            let prime = |c: Class| {
+                let d = hist.distribution(&keys, c);
+                if d.contacts > 0.0 {
+                    d.mean_force - all.mean_force
+                } else {
+                    0.0
+                }
+            };
+            l.f_prime_compressive = prime(Class::Compressive);
+            l.f_prime_tensile = prime(Class::Tensile);
+            l.f_prime_neutral = prime(Class::Neutral);
+            if let Some(f) = fit_stretched_tail(&all.f_star, &all.pdf, &all.counts, 1.0) {
+                l.alpha = Some(f.params[2]);
+                l.f0 = Some(f.params[1]);
+            }
+            l
         })
         .collect();
+    let deep: Vec<usize> = bands
+        .iter()
+        .filter(|b| b.z < 0.5 * height)
+        .flat_map(band_bins)
+        .collect();
+    let all = hist.distribution(&deep, Class::All);
+    let tail = fit_stretched_tail(&all.f_star, &all.pdf, &all.counts, 1.0);
+    let band_pdfs = BandPdfs {
+        compressive: hist.distribution(&deep, Class::Compressive),
+        tensile: hist.distribution(&deep, Class::Tensile),
+        neutral: hist.distribution(&deep, Class::Neutral),
+        alpha: tail.as_ref().map(|f| (f.params[2], f.errors[2])),
+        f0: tail.as_ref().map(|f| (f.params[1], f.errors[1])),
+        all,
+    };
 
     Results {
         window: avg.window,
@@ -200,6 +259,7 @@ pub fn analyze(
         max_pull_off_force,
         bond_number,
         band_levels,
+        band_pdfs,
     }
 }
 
@@ -281,6 +341,7 @@ fn level(
         coordination,
         volume_fraction: phi,
         contacts,
+        ..PressureLevel::default()
     }
 }
 
@@ -310,11 +371,13 @@ impl Results {
         let mut levels = String::from(
             "# inside the band |r - Rc(z)| <= W(z); forces N, pressure Pa, overlap m\n\
              z_m,pressure_pa,mean_force_n,eq8_mean_force_n,mean_positive_force_n,mean_negative_force_n,\
-             positive_fraction,negative_fraction,mean_overlap_m,mean_overlap_over_delta_star,coordination,volume_fraction,contacts\n",
+             positive_fraction,negative_fraction,mean_overlap_m,mean_overlap_over_delta_star,coordination,volume_fraction,contacts,\
+             f_prime_compressive_n,f_prime_tensile_n,f_prime_neutral_n,alpha,f0\n",
         );
         for l in &self.band_levels {
+            let opt = |v: Option<f64>| v.map_or(String::new(), |v| v.to_string());
             levels += &format!(
-                "{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
+                "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
                 l.z,
                 l.pressure,
                 l.mean_force,
@@ -327,10 +390,31 @@ impl Results {
                 l.mean_overlap_over_delta_star,
                 l.coordination,
                 l.volume_fraction,
-                l.contacts
+                l.contacts,
+                l.f_prime_compressive,
+                l.f_prime_tensile,
+                l.f_prime_neutral,
+                opt(l.alpha),
+                opt(l.f0)
             );
         }
         std::fs::write(dir.join("band_levels.csv"), levels)?;
+        let p = &self.band_pdfs;
+        let mut pdfs = String::from(
+            "# PDFs of f* = f/<f> inside the band below H/2 (all contacts, and along the\n\
+             # compressive, tensile, neutral strain-rate axes)\nf_star,pdf_all,pdf_compressive,pdf_tensile,pdf_neutral\n",
+        );
+        let at = |d: &Distribution, h: usize| d.pdf.get(h).copied().unwrap_or(0.0);
+        for (h, f) in p.all.f_star.iter().enumerate() {
+            pdfs += &format!(
+                "{f},{},{},{},{}\n",
+                at(&p.all, h),
+                at(&p.compressive, h),
+                at(&p.tensile, h),
+                at(&p.neutral, h)
+            );
+        }
+        std::fs::write(dir.join("pdfs.csv"), pdfs)?;
         let mut table = String::from(
             "# time-averaged toroidal fields; SI units\n\
              r_m,z_m,volume_fraction,omega_over_Omega,pressure_pa,coordination,mean_force_n,samples\n",

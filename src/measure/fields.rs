@@ -12,6 +12,7 @@
 use glam::DVec3;
 use serde::{Deserialize, Serialize};
 
+use crate::measure::distributions::ForceHistograms;
 use crate::particles::Kind;
 use crate::simulation::Simulation;
 
@@ -101,6 +102,8 @@ pub struct FieldAverage {
     negative_sum: Vec<f64>,
     negative_count: Vec<f64>,
     overlap_sum: Vec<f64>,
+    /// Force histograms, overall and along the strain-rate axes.
+    pub forces: ForceHistograms,
 }
 
 /// Time-averaged fields of one bin.
@@ -155,6 +158,7 @@ impl FieldAverage {
             negative_sum: z.clone(),
             negative_count: z.clone(),
             overlap_sum: z,
+            forces: ForceHistograms::new(grid),
         }
     }
 
@@ -218,6 +222,14 @@ impl FieldAverage {
                 self.negative_count[k] += 1.0;
             }
         }
+        // Strain-rate axes from the ω field averaged so far (this snapshot included).
+        let omega: Vec<Option<f64>> = self
+            .mass
+            .iter()
+            .zip(&self.mass_omega)
+            .map(|(m, mw)| (*m > 0.0).then(|| mw / m))
+            .collect();
+        self.forces.accumulate(sim, &omega);
         if self.snapshots == 0 {
             self.window.0 = sim.time;
         }

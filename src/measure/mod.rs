@@ -1,6 +1,7 @@
 //! Measurement: what is computed from the simulated state (profiles, fits, statistics).
 
 pub mod analysis;
+pub mod distributions;
 pub mod fields;
 pub mod fit;
 pub mod profile;
