@@ -490,6 +490,10 @@ fn run(args: &RunArgs) -> anyhow::Result<()> {
     let results_dir = sibling(&file, &session, "results");
     if let Some((results, fields)) = session.results() {
         results.write(&results_dir, &fields)?;
+        std::fs::write(
+            results_dir.join("overlap_force.csv"),
+            shearband::measure::analysis::overlap_force_scatter(&session.sim),
+        )?;
         eprintln!("{}", results_line(&results));
         eprintln!(
             "results: {}/results.json (+ bands.csv, band_levels.csv, fields.csv)",
@@ -594,6 +598,10 @@ fn analyze_states(
         fit_range,
     );
     results.write(out, &avg.fields())?;
+    std::fs::write(
+        out.join("overlap_force.csv"),
+        shearband::measure::analysis::overlap_force_scatter(&sim),
+    )?;
     println!("{}", results_line(&results));
     println!("results: {}/results.json", out.display());
     Ok(())

@@ -146,7 +146,8 @@ impl Session {
         let profile =
             SurfaceProfile::new(&bed, mean_d, params.record.surface_depth * mean_d, window);
         let next_checkpoint = bed.time + params.record.checkpoint_every;
-        Self::assemble(
+        let average_from = bed.time + params.record.average_after * params.drive.duration;
+        let mut session = Self::assemble(
             params,
             bed,
             recorder,
@@ -155,7 +156,9 @@ impl Session {
             0,
             next_checkpoint,
             true,
-        )
+        );
+        session.average_from = average_from;
+        session
     }
 
     /// Continues from a checkpoint written by [`Session::checkpoint`], bit for bit.
@@ -508,7 +511,11 @@ impl Session {
             stats: self.last_stats,
             inertial_number: self.inertial_number(),
         };
+        let results = self.results().map(|(r, _)| r);
         if let Some(mut r) = self.recorder.take() {
+            if let Some(results) = results {
+                r.send(Message::Results(Box::new(results)));
+            }
             r.send(Message::Summary(summary.to_markdown(&self.sim)));
             r.finish()?;
         }

@@ -215,22 +215,22 @@ fn malformed_presets_get_a_clear_error() {
         ),
         (
             "force_every zero",
-            format!("{}\n[record]\nforce_every = 0\n", base()),
+            set("force_every", "0"),
             &["record.force_every", ">= 1"],
         ),
         (
             "frames_per_second zero",
-            format!("{}\n[record]\nframes_per_second = 0.0\n", base()),
+            set("frames_per_second", "0.0"),
             &["record.frames_per_second", "> 0"],
         ),
         (
             "negative checkpoint interval",
-            format!("{}\n[record]\ncheckpoint_every = -1.0\n", base()),
+            set("checkpoint_every", "-1.0"),
             &["record.checkpoint_every", ">= 0"],
         ),
         (
             "unknown record key",
-            format!("{}\n[record]\nframes_per_secnd = 10.0\n", base()),
+            base().replace("frames_per_second =", "frames_per_secnd ="),
             &[
                 "unknown field `frames_per_secnd`",
                 "did you mean `frames_per_second`",

@@ -53,6 +53,8 @@ fn recording_of_a_cohesionless_run() {
         "walls/glued",
         "run/parameters",
         "run/summary",
+        "results/summary",
+        "results/band_width",
     ] {
         assert!(rrd.has(p), "missing {p}; have {:?}", rrd.paths());
     }

@@ -53,6 +53,10 @@ pub struct PressureLevel {
     /// Eq. (9) fitted to the tail (f* >= 1) of this level's PDF: α, f0 (Fig. 16).
     pub alpha: Option<f64>,
     pub f0: Option<f64>,
+    /// Local Bond numbers (Fig. 3): Bo_l^s = |most attractive force seen|/⟨f⟩, and Bo_l^a
+    /// from eq. (A3) with p_max the largest band pressure, over ⟨f⟩.
+    pub local_bond_simulated: f64,
+    pub local_bond_analytic: f64,
 }
 
 /// PDFs of f* = f/⟨f⟩ inside the band at high pressure (z < H/2), per class (Figs. 19-20).
@@ -223,9 +227,22 @@ pub fn analyze(
                 l.alpha = Some(f.params[2]);
                 l.f0 = Some(f.params[1]);
             }
+            if l.mean_force > 0.0 {
+                l.local_bond_simulated = -all.most_attractive / l.mean_force;
+            }
             l
         })
-        .collect();
+        .collect::<Vec<PressureLevel>>();
+    // Bo_l^a, eq. (A3): the pull-off force of a contact loaded to δmax = (p/p_max)·δmax^p,
+    // i.e. f_m = kc·(k2 − k1)/(k2 + kc)·δmax with k2 from eq. (A1).
+    let mut band_levels = band_levels;
+    let p_max = band_levels.iter().map(|l| l.pressure).fold(0.0, f64::max);
+    for l in &mut band_levels {
+        if p_max > 0.0 && l.mean_force > 0.0 && delta_star.is_finite() {
+            let dmax = (l.pressure / p_max).clamp(0.0, 1.0) * delta_star;
+            l.local_bond_analytic = law.pull_off_force(dmax, delta_star) / l.mean_force;
+        }
+    }
     let deep: Vec<usize> = bands
         .iter()
         .filter(|b| b.z < 0.5 * height)
@@ -372,12 +389,12 @@ impl Results {
             "# inside the band |r - Rc(z)| <= W(z); forces N, pressure Pa, overlap m\n\
              z_m,pressure_pa,mean_force_n,eq8_mean_force_n,mean_positive_force_n,mean_negative_force_n,\
              positive_fraction,negative_fraction,mean_overlap_m,mean_overlap_over_delta_star,coordination,volume_fraction,contacts,\
-             f_prime_compressive_n,f_prime_tensile_n,f_prime_neutral_n,alpha,f0\n",
+             f_prime_compressive_n,f_prime_tensile_n,f_prime_neutral_n,alpha,f0,local_bond_simulated,local_bond_analytic\n",
         );
         for l in &self.band_levels {
             let opt = |v: Option<f64>| v.map_or(String::new(), |v| v.to_string());
             levels += &format!(
-                "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
+                "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
                 l.z,
                 l.pressure,
                 l.mean_force,
@@ -395,7 +412,9 @@ impl Results {
                 l.f_prime_tensile,
                 l.f_prime_neutral,
                 opt(l.alpha),
-                opt(l.f0)
+                opt(l.f0),
+                l.local_bond_simulated,
+                l.local_bond_analytic
             );
         }
         std::fs::write(dir.join("band_levels.csv"), levels)?;
@@ -434,4 +453,31 @@ impl Results {
         }
         std::fs::write(dir.join("fields.csv"), table)
     }
+}
+
+/// Fig. 9: overlap and force of every touching contact in two radial ranges of the last
+/// state, inside the band ([Rs − 10 mm, Rs]) and outside it ([Rs − 30 mm, Rs − 20 mm]), the
+/// paper's ranges for its cell. CSV: region, r_m, z_m, overlap_m, force_n.
+pub fn overlap_force_scatter(sim: &crate::simulation::Simulation) -> String {
+    let rs = sim.cell.split_radius;
+    let p = &sim.particles;
+    let mut out = String::from("# Fig. 9 scatter; SI units\nregion,r_m,z_m,overlap_m,force_n\n");
+    for (pair, o) in sim.neighbors.pairs.iter().zip(&sim.pair_forces) {
+        if o.overlap <= 0.0 {
+            continue;
+        }
+        let xi = p.pos[pair.i as usize];
+        let xj = sim.cell.image(pair.image).apply(p.pos[pair.j as usize]);
+        let mid = 0.5 * (xi + xj);
+        let r = mid.truncate().length();
+        let region = if r >= rs - 0.010 && r <= rs {
+            "inside"
+        } else if r >= rs - 0.030 && r <= rs - 0.020 {
+            "outside"
+        } else {
+            continue;
+        };
+        out += &format!("{region},{r},{},{},{}\n", mid.z, o.overlap, o.normal_force);
+    }
+    out
 }

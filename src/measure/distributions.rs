@@ -54,6 +54,8 @@ pub struct Distribution {
     /// Contacts counted and their mean force ⟨f⟩ [N].
     pub contacts: f64,
     pub mean_force: f64,
+    /// Most attractive force seen (lower edge of the lowest occupied bin) [N]; 0 if none.
+    pub most_attractive: f64,
     /// Histogram: bin centres in f* = f/⟨f_all⟩, PDF values, raw counts.
     pub f_star: Vec<f64>,
     pub pdf: Vec<f64>,
@@ -153,8 +155,14 @@ impl ForceHistograms {
             .map(|h| (LOW + (h as f64 + 0.5) * (HIGH - LOW) / BINS as f64) * self.f_ref / mean_all)
             .collect();
         let pdf = counts.iter().map(|c| c / (n * width)).collect();
+        let unit = (HIGH - LOW) / BINS as f64 * self.f_ref;
+        let most_attractive = counts
+            .iter()
+            .position(|c| *c > 0.0)
+            .map_or(0.0, |h| (LOW * self.f_ref + h as f64 * unit).min(0.0));
         Distribution {
             contacts: n,
+            most_attractive,
             mean_force: sum / n,
             f_star,
             pdf,

@@ -24,6 +24,7 @@ use super::Sink;
 use super::frame::{ForceNetwork, Frame, Scene, Segment};
 use super::style;
 use crate::geometry::Cell;
+use crate::measure::analysis::Results;
 use crate::measure::profile::{BandFit, Profile};
 
 /// Name of the simulated-time timeline (duration, s).
@@ -73,6 +74,14 @@ pub mod paths {
     pub const RUN_LOG: &str = "run/log";
     /// Final summary (Markdown).
     pub const SUMMARY: &str = "run/summary";
+    /// Analysis of the averaging window (Markdown tables).
+    pub const RESULTS: &str = "results/summary";
+    /// (Rs − Rc)/⟨d⟩ against z/H (Fig. 7a), bar chart.
+    pub const RESULTS_POSITION: &str = "results/band_position";
+    /// W/⟨d⟩ against z/H (Fig. 7b), bar chart.
+    pub const RESULTS_WIDTH: &str = "results/band_width";
+    /// PDF of f* inside the band below H/2 (Fig. 14), bar chart.
+    pub const RESULTS_PDF: &str = "results/force_pdf";
 }
 
 /// The stats scalars with their series names (units in brackets).
@@ -489,6 +498,107 @@ fn log_profile(
         rec.log(paths::PROFILE_FIT_BARS, &rerun::Clear::flat())?;
     }
     Ok(())
+}
+
+/// Logs the analysis of the averaging window, static: a Markdown table and bar charts of
+/// the band position and width against z/H (Fig. 7) and the band's force PDF (Fig. 14).
+pub fn log_results(rec: &RecordingStream, r: &Results) -> anyhow::Result<()> {
+    rec.log_static(
+        paths::RESULTS,
+        &TextDocument::from_markdown(results_markdown(r)),
+    )?;
+    let h = r.fill_height;
+    let x: Vec<f64> = r.bands.iter().map(|b| b.z / h).collect();
+    let width = match x.as_slice() {
+        [a, b, ..] if b > a => 0.8 * (b - a) as f32,
+        _ => 0.05,
+    };
+    let d = r.mean_diameter;
+    rec.log_static(
+        paths::RESULTS_POSITION,
+        &BarChart::new(
+            r.bands
+                .iter()
+                .map(|b| (r.split_radius - b.rc) / d)
+                .collect::<Vec<f64>>(),
+        )
+        .with_abscissa(x.clone())
+        .with_widths(vec![width; x.len()]),
+    )?;
+    rec.log_static(
+        paths::RESULTS_WIDTH,
+        &BarChart::new(r.bands.iter().map(|b| b.width / d).collect::<Vec<f64>>())
+            .with_abscissa(x.clone())
+            .with_widths(vec![width; x.len()]),
+    )?;
+    let pdf = &r.band_pdfs.all;
+    if !pdf.pdf.is_empty() {
+        let w = (pdf.f_star[1] - pdf.f_star[0]) as f32;
+        rec.log_static(
+            paths::RESULTS_PDF,
+            &BarChart::new(pdf.pdf.clone())
+                .with_abscissa(pdf.f_star.clone())
+                .with_widths(vec![0.9 * w; pdf.pdf.len()]),
+        )?;
+    }
+    Ok(())
+}
+
+/// The results as Markdown (also written beside the recording as JSON).
+fn results_markdown(r: &Results) -> String {
+    let pm = |v: Option<(f64, f64)>, s: f64| {
+        v.map_or("n/a".into(), |(a, e)| {
+            format!("{:.3} ± {:.3}", a * s, e * s)
+        })
+    };
+    let mut md = format!(
+        "# Results over t = {:.2}..{:.2} s ({} snapshots)\n\n| quantity | value |\n|---|---|\n\
+         | Rs − Rc at the top | {} mm |\n| W at the top (eq. 5) | {} mm |\n\
+         | β (eq. 6, z/H in {:.2}..{:.2}) | {} |\n| W_top (eq. 7) | {} mm |\n| γ (eq. 7) | {} |\n\
+         | ⟨f⟩ near the bottom | {:.4e} N |\n| f_m (δmax = δmax^p) | {:.4e} N |\n| Bo (eq. 4) | {:.3} |\n\
+         | α, f0 (eq. 9, band, z < H/2) | {}, {} |\n\n\
+         ## Inside the band, per height\n\n| z/H | p [Pa] | ⟨f⟩ [N] | eq. 8 [N] | ⟨f_pos⟩ | ⟨f_neg⟩ | neg. fraction | f'_com | f'_ten | f'_neu | α | f0 |\n\
+         |---|---|---|---|---|---|---|---|---|---|---|---|\n",
+        r.window.0,
+        r.window.1,
+        r.snapshots,
+        r.rs_minus_rc_top
+            .map_or("n/a".into(), |v| format!("{:.2}", v * 1e3)),
+        r.top.map_or("n/a".into(), |t| format!(
+            "{:.2} ± {:.2}",
+            t.width * 1e3,
+            t.width_error * 1e3
+        )),
+        r.fit_range.0,
+        r.fit_range.1,
+        pm(r.beta, 1.0),
+        pm(r.ries_width_top, 1e3),
+        pm(r.ries_gamma, 1.0),
+        r.mean_force_bottom,
+        r.max_pull_off_force,
+        r.bond_number,
+        pm(r.band_pdfs.alpha, 1.0),
+        pm(r.band_pdfs.f0, 1.0),
+    );
+    let opt = |v: Option<f64>| v.map_or("".to_string(), |v| format!("{v:.2}"));
+    for l in &r.band_levels {
+        md += &format!(
+            "| {:.2} | {:.0} | {:.3e} | {:.3e} | {:.3e} | {:.3e} | {:.3} | {:.2e} | {:.2e} | {:.2e} | {} | {} |\n",
+            l.z / r.fill_height,
+            l.pressure,
+            l.mean_force,
+            l.eq8_mean_force,
+            l.mean_positive_force,
+            l.mean_negative_force,
+            l.negative_fraction,
+            l.f_prime_compressive,
+            l.f_prime_tensile,
+            l.f_prime_neutral,
+            opt(l.alpha),
+            opt(l.f0)
+        );
+    }
+    md
 }
 
 /// Logs the final summary of the run (Markdown), static so that it shows at any time.

@@ -32,6 +32,8 @@ pub enum Message {
     Scene(Box<Scene>),
     Segment(Box<Segment>),
     Frame(Box<Frame>),
+    /// Analysis of the averaging window.
+    Results(Box<crate::measure::analysis::Results>),
     /// Final text (summary of the run), logged before the stream is flushed.
     Summary(String),
 }
@@ -67,6 +69,7 @@ impl Recorder {
                                 log::log_frame(&rec, &f, s)?;
                             }
                         }
+                        Message::Results(r) => log::log_results(&rec, &r)?,
                         Message::Summary(text) => log::log_summary(&rec, &text)?,
                     }
                 }
