@@ -64,7 +64,7 @@ fn pair_force(
     if dist2 >= reach * reach {
         *state = ContactState::default();
         return PairForce {
-            overlap: dist2.sqrt() - reach,
+            overlap: reach - dist2.sqrt(),
             ..PairForce::default()
         };
     }

@@ -125,6 +125,8 @@ pub struct Session {
     fields: Option<FieldAverage>,
     /// Start of the averaging window [s].
     average_from: f64,
+    /// A mobile particle above this height means the run blew up [m].
+    ceiling: f64,
     started: Instant,
     last_frame: (Instant, u64),
     last_band: Option<BandFit>,
@@ -209,6 +211,7 @@ impl Session {
             slab,
             max_segments: params.record.max_force_segments,
         };
+        let ceiling = 10.0 * bed_height(&sim.particles).max(1e-3);
         Self {
             params,
             sim,
@@ -225,6 +228,7 @@ impl Session {
             stop: None,
             fields: None,
             average_from: 0.0,
+            ceiling,
             started: Instant::now(),
             last_frame: (Instant::now(), 0),
             last_band: None,
@@ -405,6 +409,7 @@ impl Session {
             }
             self.sim.step();
             if self.sim.steps.is_multiple_of(every) {
+                self.sim.check_health(self.ceiling)?;
                 self.frame();
             }
             if checkpoint_every > 0.0 && self.sim.time >= self.next_checkpoint - 0.5 * dt {

@@ -29,6 +29,19 @@ pub struct Simulation {
     pub rebuilds: u64,
 }
 
+/// A state that can no longer be trusted, found by [`Simulation::check_health`].
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[error(
+    "instability at step {step} (t = {time:.6} s): particle {particle} {what}; likely cause: {cause}"
+)]
+pub struct Instability {
+    pub step: u64,
+    pub time: f64,
+    pub particle: usize,
+    pub what: String,
+    pub cause: String,
+}
+
 /// Scalar summary of the state, summed in a fixed order (deterministic).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Energies {
@@ -268,6 +281,67 @@ impl Simulation {
             }
         }
         ends as f64 / p.mobile_count().max(1) as f64
+    }
+
+    /// Checks that every mobile particle is finite, inside the cell (or at most a diameter
+    /// beyond a wall), below ten times the bed's initial height, and that no overlap
+    /// exceeds the smaller radius. `ceiling` is that height limit [m].
+    pub fn check_health(&self, ceiling: f64) -> Result<(), Instability> {
+        let p = &self.particles;
+        let c = &self.cell;
+        let fail = |particle: usize, what: String, cause: &str| Instability {
+            step: self.steps,
+            time: self.time,
+            particle,
+            what,
+            cause: cause.to_string(),
+        };
+        let stiff = "the time step is too large for the stiffest contact (raise time.dt_fraction) \
+                     or the adhesion kc is extreme for this particle size";
+        for i in (0..p.len()).filter(|&i| p.is_mobile(i)) {
+            let (x, v, a) = (p.pos[i], p.vel[i], p.radius[i]);
+            if !(x.is_finite() && v.is_finite() && p.ang_vel[i].is_finite()) {
+                return Err(fail(
+                    i,
+                    format!("has a non-finite state (x = {x}, v = {v})"),
+                    stiff,
+                ));
+            }
+            let r = x.truncate().length();
+            if r < c.inner_radius - 2.0 * a || r > c.outer_radius + 2.0 * a || x.z < -2.0 * a {
+                return Err(fail(
+                    i,
+                    format!(
+                        "left the cell through a wall (r = {r:.5} m, z = {:.5} m)",
+                        x.z
+                    ),
+                    stiff,
+                ));
+            }
+            if x.z > ceiling {
+                return Err(fail(
+                    i,
+                    format!("flew to z = {:.4} m, above {ceiling:.4} m", x.z),
+                    "energy is being injected: too large a time step, or a rotation so fast \
+                     that the flow is no longer quasistatic (lower drive.omega)",
+                ));
+            }
+        }
+        for (pair, out) in self.neighbors.pairs.iter().zip(&self.pair_forces) {
+            let a = p.radius[pair.i as usize].min(p.radius[pair.j as usize]);
+            if out.overlap > a {
+                return Err(fail(
+                    pair.i as usize,
+                    format!(
+                        "overlaps particle {} by {:.3e} m, more than the radius {a:.3e} m",
+                        pair.j, out.overlap
+                    ),
+                    "contacts too soft for the load (kp, k1 too small for the pressure) or an \
+                     adhesion kc so strong that particles collapse onto each other",
+                ));
+            }
+        }
+        Ok(())
     }
 
     /// Total momentum of the mobile particles [kg m/s].

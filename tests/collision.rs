@@ -109,3 +109,33 @@ fn momentum_is_conserved_with_plasticity_and_cohesion() {
     let p1 = sim.momentum();
     assert!((p1 - p0).length() < 1e-12 * p0.length(), "{p0} -> {p1}");
 }
+
+#[test]
+fn pair_records_carry_the_signed_overlap() {
+    // Regression: pairs of the Verlet list that do not touch once reported their gap as a
+    // positive overlap, which counted them as contacts in every measurement.
+    let params = shearband::params::Params::load("teaching").unwrap();
+    let mut params = params;
+    params.cell.fill_height = 0.012;
+    let (sim, _) = shearband::prepare::prepare_bed(&params);
+    let p = &sim.particles;
+    let mut separated = 0;
+    for (pair, out) in sim.neighbors.pairs.iter().zip(&sim.pair_forces) {
+        let (i, j) = (pair.i as usize, pair.j as usize);
+        let xj = sim.cell.image(pair.image).apply(p.pos[j]);
+        let overlap = p.radius[i] + p.radius[j] - (p.pos[i] - xj).length();
+        assert!(
+            (out.overlap - overlap).abs() < 1e-15,
+            "{} vs {overlap}",
+            out.overlap
+        );
+        if overlap <= 0.0 {
+            separated += 1;
+            assert_eq!(out.normal_force, 0.0);
+        }
+    }
+    assert!(
+        separated > 0,
+        "the list holds pairs within the skin that do not touch"
+    );
+}
