@@ -494,7 +494,7 @@ fn run(args: &RunArgs) -> anyhow::Result<()> {
             results_dir.join("overlap_force.csv"),
             shearband::measure::analysis::overlap_force_scatter(&session.sim),
         )?;
-        eprintln!("{}", results_line(&results));
+        eprintln!("{}", results.one_line());
         eprintln!(
             "results: {}/results.json (+ bands.csv, band_levels.csv, fields.csv)",
             results_dir.display()
@@ -532,34 +532,6 @@ fn run(args: &RunArgs) -> anyhow::Result<()> {
         rayon::current_num_threads()
     );
     Ok(())
-}
-
-/// One line of the main results of an analysis.
-fn results_line(r: &shearband::measure::analysis::Results) -> String {
-    let pm = |v: Option<(f64, f64)>, scale: f64| {
-        v.map_or("n/a".to_string(), |(x, e)| {
-            format!("{:.3} ± {:.3}", x * scale, e * scale)
-        })
-    };
-    format!(
-        "averaged {} snapshots over t = {:.2}..{:.2} s: Rs - Rc (top) = {} mm, W (top) = {} mm, \
-         beta = {}, W_top (eq. 7) = {} mm, gamma = {}, Bo = {:.3} (<f> near the bottom {:.3e} N)",
-        r.snapshots,
-        r.window.0,
-        r.window.1,
-        r.rs_minus_rc_top
-            .map_or("n/a".into(), |v| format!("{:.2}", v * 1e3)),
-        r.top.map_or("n/a".into(), |t| format!(
-            "{:.2} ± {:.2}",
-            t.width * 1e3,
-            t.width_error * 1e3
-        )),
-        pm(r.beta, 1.0),
-        pm(r.ries_width_top, 1e3),
-        pm(r.ries_gamma, 1.0),
-        r.bond_number,
-        r.mean_force_bottom
-    )
 }
 
 /// `shearband analyze`: fields averaged over saved states, then the fits.
@@ -602,7 +574,7 @@ fn analyze_states(
         out.join("overlap_force.csv"),
         shearband::measure::analysis::overlap_force_scatter(&sim),
     )?;
-    println!("{}", results_line(&results));
+    println!("{}", results.one_line());
     println!("results: {}/results.json", out.display());
     Ok(())
 }

@@ -62,22 +62,7 @@ impl Simulation {
         dt: f64,
         skin: f64,
     ) -> Self {
-        let neighbors = NeighborList {
-            skin,
-            ..NeighborList::default()
-        };
-        let mut sim = Self {
-            cell,
-            law,
-            particles,
-            neighbors,
-            pair_forces: Vec::new(),
-            env,
-            dt,
-            time: 0.0,
-            steps: 0,
-            rebuilds: 0,
-        };
+        let mut sim = Self::unbuilt(cell, law, particles, env, dt, skin);
         sim.rebuild();
         sim.evaluate_forces(0.0, 0.0);
         sim
@@ -94,7 +79,23 @@ impl Simulation {
         skin: f64,
         contacts: &[(crate::neighbor::Pair, crate::contact::ContactState)],
     ) -> Self {
-        let mut sim = Self {
+        let mut sim = Self::unbuilt(cell, law, particles, env, dt, skin);
+        sim.rebuild();
+        sim.neighbors.restore(contacts);
+        sim.recompute_pair_records();
+        sim
+    }
+
+    /// The state without a neighbour list yet (both constructors build it next).
+    fn unbuilt(
+        cell: Cell,
+        law: ContactLaw,
+        particles: Particles,
+        env: Environment,
+        dt: f64,
+        skin: f64,
+    ) -> Self {
+        Self {
             cell,
             law,
             particles,
@@ -108,11 +109,7 @@ impl Simulation {
             time: 0.0,
             steps: 0,
             rebuilds: 0,
-        };
-        sim.rebuild();
-        sim.neighbors.restore(contacts);
-        sim.recompute_pair_records();
-        sim
+        }
     }
 
     /// One velocity-Verlet step: half kick and drift, (rebuild), forces and half kick.

@@ -362,7 +362,45 @@ fn level(
     }
 }
 
+/// "x ± e" scaled by `scale` (e.g. 1e3 for mm), or "n/a".
+pub fn format_pm(v: Option<(f64, f64)>, scale: f64) -> String {
+    v.map_or("n/a".into(), |(x, e)| {
+        format!("{:.3} ± {:.3}", x * scale, e * scale)
+    })
+}
+
 impl Results {
+    /// Rs − Rc at the top [mm], as text.
+    pub fn top_position_mm(&self) -> String {
+        self.rs_minus_rc_top
+            .map_or("n/a".into(), |v| format!("{:.2}", v * 1e3))
+    }
+
+    /// W at the top with its error [mm], as text.
+    pub fn top_width_mm(&self) -> String {
+        self.top.map_or("n/a".into(), |t| {
+            format!("{:.2} ± {:.2}", t.width * 1e3, t.width_error * 1e3)
+        })
+    }
+
+    /// The main numbers in one line (for the terminal).
+    pub fn one_line(&self) -> String {
+        format!(
+            "averaged {} snapshots over t = {:.2}..{:.2} s: Rs - Rc (top) = {} mm, W (top) = {} mm, \
+             beta = {}, W_top (eq. 7) = {} mm, gamma = {}, Bo = {:.3} (<f> near the bottom {:.3e} N)",
+            self.snapshots,
+            self.window.0,
+            self.window.1,
+            self.top_position_mm(),
+            self.top_width_mm(),
+            format_pm(self.beta, 1.0),
+            format_pm(self.ries_width_top, 1e3),
+            format_pm(self.ries_gamma, 1.0),
+            self.bond_number,
+            self.mean_force_bottom
+        )
+    }
+
     /// Writes `results.json` and CSV tables (`bands.csv`, `band_levels.csv`) into `dir`.
     pub fn write(&self, dir: &std::path::Path, fields: &[BinFields]) -> std::io::Result<()> {
         std::fs::create_dir_all(dir)?;

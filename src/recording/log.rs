@@ -24,7 +24,7 @@ use super::Sink;
 use super::frame::{ForceNetwork, Frame, Scene, Segment};
 use super::style;
 use crate::geometry::Cell;
-use crate::measure::analysis::Results;
+use crate::measure::analysis::{Results, format_pm};
 use crate::measure::profile::{BandFit, Profile};
 
 /// Name of the simulated-time timeline (duration, s).
@@ -546,11 +546,7 @@ pub fn log_results(rec: &RecordingStream, r: &Results) -> anyhow::Result<()> {
 
 /// The results as Markdown (also written beside the recording as JSON).
 fn results_markdown(r: &Results) -> String {
-    let pm = |v: Option<(f64, f64)>, s: f64| {
-        v.map_or("n/a".into(), |(a, e)| {
-            format!("{:.3} ± {:.3}", a * s, e * s)
-        })
-    };
+    let pm = format_pm;
     let mut md = format!(
         "# Results over t = {:.2}..{:.2} s ({} snapshots)\n\n| quantity | value |\n|---|---|\n\
          | Rs − Rc at the top | {} mm |\n| W at the top (eq. 5) | {} mm |\n\
@@ -562,13 +558,8 @@ fn results_markdown(r: &Results) -> String {
         r.window.0,
         r.window.1,
         r.snapshots,
-        r.rs_minus_rc_top
-            .map_or("n/a".into(), |v| format!("{:.2}", v * 1e3)),
-        r.top.map_or("n/a".into(), |t| format!(
-            "{:.2} ± {:.2}",
-            t.width * 1e3,
-            t.width_error * 1e3
-        )),
+        r.top_position_mm(),
+        r.top_width_mm(),
         r.fit_range.0,
         r.fit_range.1,
         pm(r.beta, 1.0),
