@@ -372,6 +372,7 @@ impl Session {
             markdown,
             rate_thresholds: rate_thresholds(p.drive.omega),
             start_time: self.sim.time,
+            start_step: self.sim.steps,
         };
         if let Some(r) = &self.recorder {
             r.send(Message::Segment(Box::new(segment.clone())));

@@ -48,6 +48,7 @@ fn segment(label: &str, start_time: f64, omega: f64) -> Segment {
         markdown: format!("## {label}\n\n| kc | 50 N/m |\n|---|---|\n"),
         rate_thresholds: rate_thresholds(omega),
         start_time,
+        start_step: (start_time * 1e4) as u64,
     }
 }
 

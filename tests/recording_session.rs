@@ -174,6 +174,14 @@ fn interactive_session_records_both_segments() {
         .filter_map(|r| r.text.clone())
         .collect();
     assert_eq!(docs.len(), 2, "two segments: {docs:?}");
+    // Each document sits at its segment's first step: 0, then the step where `run` resumed.
+    let steps: Vec<i64> = rrd
+        .entity("run/parameters")
+        .temporal()
+        .filter_map(|r| r.step)
+        .collect();
+    let dt = params.derived().dt;
+    assert_eq!(steps, vec![0, (0.01 / dt).round() as i64], "segment steps");
     assert!(
         docs[0].contains("kc=0 N/m") && docs[1].contains("kc=100 N/m"),
         "{docs:?}"

@@ -36,8 +36,9 @@ pub struct Segment {
     pub markdown: String,
     /// Colour-class limits of Fig. 4, scaled to this segment's Ω [m/s].
     pub rate_thresholds: [f64; 3],
-    /// Simulated time at which the segment starts [s].
+    /// Simulated time [s] and step at which the segment starts.
     pub start_time: f64,
+    pub start_step: u64,
 }
 
 /// Normal forces of touching contacts, as segments between particle centres.

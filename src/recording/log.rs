@@ -17,7 +17,7 @@ use rerun::blueprint::{
 use rerun::components::{Color, Radius, TextLogLevel};
 use rerun::{
     BarChart, LineStrips2D, LineStrips3D, Points3D, RecordingStream, RecordingStreamBuilder,
-    Scalars, SeriesLines, TextDocument, TextLog, TimelineName, ViewCoordinates,
+    Scalars, SeriesLines, TextDocument, TextLog, ViewCoordinates,
 };
 
 use super::Sink;
@@ -299,11 +299,7 @@ fn rate_legend(thresholds: [f64; 3]) -> String {
 /// static, so every segment of a session keeps its own document.
 pub fn log_segment(rec: &RecordingStream, segment: &Segment) -> anyhow::Result<()> {
     rec.set_duration_secs(SIM_TIME, segment.start_time);
-    // Before the first frame the step timeline is unset; put the document at step 0 so that it
-    // also shows on that timeline. Later segments keep the previous frame's step.
-    if rec.now().get(&TimelineName::from(STEP)).is_none() {
-        rec.set_time_sequence(STEP, 0);
-    }
+    rec.set_time_sequence(STEP, segment.start_step as i64);
     let text = format!(
         "{}{}",
         segment.markdown,
