@@ -269,25 +269,26 @@ impl Session {
         self.checkpoint.as_deref()
     }
 
+    /// Edits the parameters for the next run; an edit that fails validation changes nothing.
+    fn change_params(&mut self, edit: impl FnOnce(&mut Params)) -> Result<(), String> {
+        let mut p = self.params.clone();
+        edit(&mut p);
+        p.validate().map_err(|e| e.to_string())?;
+        self.params = p;
+        self.params_changed = true;
+        self.new_segment = true;
+        Ok(())
+    }
+
     /// Applies one control command; Ok carries the one-line reply. Errors change nothing.
     pub fn apply(&mut self, command: Control) -> Result<String, String> {
         match command {
             Control::SetKc(kc) => {
-                let mut p = self.params.clone();
-                p.material.kc = kc;
-                p.validate().map_err(|e| e.to_string())?;
-                self.params = p;
-                self.params_changed = true;
-                self.new_segment = true;
+                self.change_params(|p| p.material.kc = kc)?;
                 Ok(format!("kc = {kc} N/m from the next run"))
             }
             Control::SetOmega(omega) => {
-                let mut p = self.params.clone();
-                p.drive.omega = omega;
-                p.validate().map_err(|e| e.to_string())?;
-                self.params = p;
-                self.params_changed = true;
-                self.new_segment = true;
+                self.change_params(|p| p.drive.omega = omega)?;
                 Ok(format!("omega = {omega} rev/s from the next run"))
             }
             Control::Run(t) => {
