@@ -17,6 +17,8 @@ pub struct BenchResult {
     /// Candidate pairs of the Verlet list per particle.
     pub pairs_per_particle: f64,
     pub rebuilds: u64,
+    /// Bytes of the state and force pass ([`Simulation::memory_bytes`]).
+    pub memory_bytes: usize,
 }
 
 impl BenchResult {
@@ -54,6 +56,7 @@ pub fn run(
             contacts_per_particle: sim.coordination_number(),
             pairs_per_particle: sim.neighbors.pairs.len() as f64 / sim.particles.len() as f64,
             rebuilds: sim.rebuilds - rebuilds,
+            memory_bytes: sim.memory_bytes(),
         }
     })
 }

@@ -98,6 +98,7 @@ impl ContactLaw {
     }
 
     /// Unloading stiffness k2(δmax), eq. (2): linear from k1 to kp, then kp.
+    #[inline]
     pub fn k2(&self, delta_max: f64, delta_star: f64) -> f64 {
         if delta_max >= delta_star {
             self.kp
@@ -133,6 +134,7 @@ impl ContactLaw {
     /// the adhesive limit −kc·δ, and the reversible limit branch once δmax = δmax^p.
     /// Hitting the adhesive limit lowers δmax so that reloading starts on a new branch
     /// through the current point (MercuryDPM's `LinearPlasticViscoelastic`).
+    #[inline]
     pub fn hysteretic_force(&self, overlap: f64, delta_star: f64, delta_max: &mut f64) -> f64 {
         if overlap > *delta_max {
             *delta_max = overlap.min(delta_star);
@@ -165,6 +167,7 @@ impl ContactLaw {
     /// (2008) proposes: a contact held together by adhesion still resists sliding, and the
     /// limit is never negative (f_hys >= −kc·δ). Damping is left out of the limit so that
     /// friction does not flicker with the normal velocity.
+    #[inline]
     pub fn evaluate(
         &self,
         k: &ContactKinematics,

@@ -29,6 +29,36 @@ pub struct PairForce {
     pub overlap: f64,
 }
 
+/// What a pair hands to its second partner j, already in j's frame: force and torque on j.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Reaction {
+    /// Force on j [N].
+    pub force: DVec3,
+    /// Torque on j [N m].
+    pub torque: DVec3,
+}
+
+/// The reaction slots, written by the pair-pass tasks at scattered places.
+///
+/// Sound because `NeighborList::second_slot` is a permutation of the pairs: every pair
+/// writes one slot that no other pair writes, and the slots are read only after the pair
+/// pass has joined. A scattered write (buffered by the CPU) replaces the scattered read
+/// the gather pass would otherwise stall on.
+#[derive(Clone, Copy)]
+struct ReactionSlots(*mut Reaction, usize);
+// SAFETY: see the type's documentation; tasks write disjoint slots.
+unsafe impl Send for ReactionSlots {}
+unsafe impl Sync for ReactionSlots {}
+
+impl ReactionSlots {
+    #[inline]
+    fn write(&self, slot: usize, r: Reaction) {
+        assert!(slot < self.1);
+        // SAFETY: in bounds (checked) and written by this pair only (a permutation).
+        unsafe { self.0.add(slot).write(r) }
+    }
+}
+
 /// External fields acting on every mobile particle.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Environment {
@@ -40,25 +70,33 @@ pub struct Environment {
     pub damping: f64,
 }
 
-/// Evaluates one pair: particle i against R(k·Θ)·x_j; `ds_per_d` is δmax^p per unit
-/// effective diameter and `d_eff` the pair's effective diameter.
+/// Particle data of one side of a pair: position, velocity, angular velocity, radius.
+type Body = (DVec3, DVec3, DVec3, f64);
+/// The particle arrays a pair reads its partner from.
+type Bodies<'a> = (&'a [DVec3], &'a [DVec3], &'a [DVec3], &'a [f64]);
+
+/// Evaluates one pair: particle i (its data in `body_i`) against R(k·Θ)·x_j;
+/// `delta_star` is the pair's δmax^p.
 #[allow(clippy::too_many_arguments)]
 #[inline]
 fn pair_force(
-    particles: &Particles,
+    body_i: Body,
+    bodies: Bodies,
     cell: &Cell,
     law: &ContactLaw,
     pair: Pair,
-    d_eff: f64,
-    ds_per_d: f64,
+    delta_star: f64,
     state: &mut ContactState,
     dt: f64,
 ) -> PairForce {
-    let (i, j) = (pair.i as usize, pair.j as usize);
+    let (xi, vi, wi, ai) = body_i;
+    let (pos, vel, ang_vel, radius) = bodies;
+    let j = pair.j as usize;
     let rot = cell.image(pair.image);
-    let xj = rot.apply(particles.pos[j]);
-    let d = particles.pos[i] - xj;
-    let (ai, aj) = (particles.radius[i], particles.radius[j]);
+    let periodic = pair.image != 0;
+    let xj = if periodic { rot.apply(pos[j]) } else { pos[j] };
+    let d = xi - xj;
+    let aj = radius[j];
     let dist2 = d.length_squared();
     let reach = ai + aj;
     if dist2 >= reach * reach {
@@ -73,14 +111,16 @@ fn pair_force(
     let n = d * (1.0 / dist);
     let arm_i = ai - 0.5 * overlap;
     let arm_j = aj - 0.5 * overlap;
-    let vj = rot.apply(particles.vel[j]);
-    let wj = rot.apply(particles.ang_vel[j]);
-    let relative_velocity =
-        particles.vel[i] - arm_i * particles.ang_vel[i].cross(n) - (vj + arm_j * wj.cross(n));
+    let (vj, wj) = if periodic {
+        (rot.apply(vel[j]), rot.apply(ang_vel[j]))
+    } else {
+        (vel[j], ang_vel[j])
+    };
+    let relative_velocity = vi - arm_i * wi.cross(n) - (vj + arm_j * wj.cross(n));
     let kin = ContactKinematics {
         normal: n,
         overlap,
-        delta_star: ds_per_d * d_eff,
+        delta_star,
         relative_velocity,
     };
     let ContactForce {
@@ -114,6 +154,12 @@ fn wall_forces(
 ) -> (DVec3, DVec3) {
     let mut force = DVec3::ZERO;
     let mut torque = DVec3::ZERO;
+    // Most particles touch no wall: one square root decides that for all three.
+    let r = x.truncate().length();
+    if x.z >= a && r - cell.inner_radius >= a && cell.outer_radius - r >= a {
+        *states = [ContactState::default(); 3];
+        return (force, torque);
+    }
     let delta_star = law.delta_star(2.0 * a);
     for (slot, wall) in Wall::ALL.into_iter().enumerate() {
         let state = &mut states[slot];
@@ -138,15 +184,26 @@ fn wall_forces(
     (force, torque)
 }
 
+/// Particles per task of the pair pass: a block owns its particles' first-pair slots.
+const BLOCK: usize = 64;
+
 /// Evaluates all pairs into `out` (resized to the list), then sets every particle's force
 /// and torque and, if `kick` > 0, applies the half kick v += F/m·kick to mobile particles.
 /// Glued particles get the force the mobile ones exert on them (for measuring wall
 /// stresses) but no wall forces or gravity.
+///
+/// Two passes. The pair pass runs over blocks of particles i and evaluates the pairs
+/// (i, j) that i owns (pairs are sorted by i), summing their forces on i at once and
+/// writing the reaction on j into j's reaction slot. The gather pass adds, per particle,
+/// its reaction slots (contiguous), then walls, gravity and the kick. Every particle sums
+/// its terms in the same fixed order (own pairs, then reactions in pair order, then
+/// walls), so results are identical for any thread count. `reactions` is scratch space.
 #[allow(clippy::too_many_arguments)]
 pub fn compute_forces(
     particles: &mut Particles,
     neighbors: &mut NeighborList,
     out: &mut Vec<PairForce>,
+    reactions: &mut Vec<Reaction>,
     cell: &Cell,
     law: &ContactLaw,
     env: Environment,
@@ -154,23 +211,101 @@ pub fn compute_forces(
     kick: f64,
 ) {
     out.resize(neighbors.pairs.len(), PairForce::default());
+    reactions.resize(neighbors.pairs.len(), Reaction::default());
+    let slots = ReactionSlots(reactions.as_mut_ptr(), reactions.len());
+    let ds_per_d = law.delta_star_per_diameter();
     {
-        let parts: &Particles = particles;
-        let ds_per_d = law.delta_star_per_diameter();
-        neighbors
-            .pairs
-            .par_iter()
-            .zip(neighbors.d_eff.par_iter())
-            .zip(neighbors.states.par_iter_mut())
-            .zip(out.par_iter_mut())
-            .with_min_len(256)
-            .for_each(|(((pair, d_eff), state), slot)| {
-                *slot = pair_force(parts, cell, law, *pair, *d_eff, ds_per_d, state, dt);
+        let Particles {
+            pos,
+            vel,
+            ang_vel,
+            force,
+            torque,
+            radius,
+            ..
+        } = particles;
+        let (pos, vel, ang_vel, radius) = (&pos[..], &vel[..], &ang_vel[..], &radius[..]);
+        let NeighborList {
+            pairs,
+            states,
+            d_eff,
+            first_start,
+            second_slot,
+            ..
+        } = neighbors;
+        // Split the pair arrays at block boundaries, so that each block gets its own
+        // mutable slices of history and records.
+        let mut jobs = Vec::with_capacity(force.len().div_ceil(BLOCK));
+        let (mut st, mut ou): (&mut [ContactState], &mut [PairForce]) = (states, out);
+        for (b, (fc, tc)) in force
+            .chunks_mut(BLOCK)
+            .zip(torque.chunks_mut(BLOCK))
+            .enumerate()
+        {
+            let lo = b * BLOCK;
+            let hi = lo + fc.len();
+            let len = (first_start[hi] - first_start[lo]) as usize;
+            let (s_head, s_tail) = std::mem::take(&mut st).split_at_mut(len);
+            let (o_head, o_tail) = std::mem::take(&mut ou).split_at_mut(len);
+            st = s_tail;
+            ou = o_tail;
+            jobs.push((lo, fc, tc, s_head, o_head));
+        }
+        let (pairs, d_eff, first_start, second_slot) =
+            (&pairs[..], &d_eff[..], &first_start[..], &second_slot[..]);
+        jobs.into_par_iter()
+            .for_each(|(lo, fc, tc, s_block, o_block)| {
+                let base = first_start[lo] as usize;
+                for (q, (f, t)) in fc.iter_mut().zip(tc.iter_mut()).enumerate() {
+                    let i = lo + q;
+                    let range = first_start[i] as usize - base..first_start[i + 1] as usize - base;
+                    let (xi, vi, wi, ai) = (pos[i], vel[i], ang_vel[i], radius[i]);
+                    let mut fp = DVec3::ZERO;
+                    let mut tp = DVec3::ZERO;
+                    for k in range {
+                        let g = base + k;
+                        let o = pair_force(
+                            (xi, vi, wi, ai),
+                            (pos, vel, ang_vel, radius),
+                            cell,
+                            law,
+                            pairs[g],
+                            d_eff[g] * ds_per_d,
+                            &mut s_block[k],
+                            dt,
+                        );
+                        let mut reaction = Reaction::default();
+                        if o.overlap > 0.0 {
+                            fp += o.force;
+                            tp -= (ai - 0.5 * o.overlap) * o.n_cross_ft;
+                            let pair = pairs[g];
+                            let arm_j = radius[pair.j as usize] - 0.5 * o.overlap;
+                            reaction = match pair.image {
+                                0 => Reaction {
+                                    force: -o.force,
+                                    torque: -(arm_j * o.n_cross_ft),
+                                },
+                                image => {
+                                    // Back from i's frame to j's: R(−kΘ).
+                                    let back = cell.image(-image);
+                                    Reaction {
+                                        force: -back.apply(o.force),
+                                        torque: -back.apply(arm_j * o.n_cross_ft),
+                                    }
+                                }
+                            };
+                        }
+                        slots.write(second_slot[g] as usize, reaction);
+                        o_block[k] = o;
+                    }
+                    *f = fp;
+                    *t = tp;
+                }
             });
     }
 
-    let list: &NeighborList = neighbors;
-    let pair_out: &[PairForce] = out;
+    let second_start = &neighbors.second_start[..];
+    let reactions: &[Reaction] = reactions;
     let Particles {
         pos,
         vel,
@@ -191,24 +326,11 @@ pub fn compute_forces(
         .with_min_len(64)
         .for_each(|(p, (((f, t), wall_states), (v, w)))| {
             let a = radius[p];
-            let mut fp = DVec3::ZERO;
-            let mut tp = DVec3::ZERO;
-            for o in &pair_out[list.first_start[p] as usize..list.first_start[p + 1] as usize] {
-                if o.overlap > 0.0 {
-                    fp += o.force;
-                    tp -= (a - 0.5 * o.overlap) * o.n_cross_ft;
-                }
-            }
-            let second =
-                &list.by_second[list.second_start[p] as usize..list.second_start[p + 1] as usize];
-            for &k in second {
-                let o = &pair_out[k as usize];
-                if o.overlap > 0.0 {
-                    // Back from i's frame to j's: R(−kΘ).
-                    let back = cell.image(-list.pairs[k as usize].image);
-                    fp -= back.apply(o.force);
-                    tp -= back.apply((a - 0.5 * o.overlap) * o.n_cross_ft);
-                }
+            let mut fp = *f;
+            let mut tp = *t;
+            for r in &reactions[second_start[p] as usize..second_start[p + 1] as usize] {
+                fp += r.force;
+                tp += r.torque;
             }
             if kind[p] == Kind::Mobile {
                 let m = mass[p];

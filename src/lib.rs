@@ -2,11 +2,13 @@
 //! (Singh, Magnanimo, Saitoh, Luding, Phys. Rev. E 90, 022202, 2014).
 //!
 //! Modules follow the pipeline: parameters → geometry → contact law → neighbour search →
-//! forces → integrator → simulation → preparation and saved states → bench.
+//! forces → integrator → simulation → preparation and saved states → measurement →
+//! recording and figures; bench and trade measure cost.
 
 pub mod bed;
 pub mod bench;
 pub mod contact;
+pub mod figures;
 pub mod forces;
 pub mod geometry;
 pub mod integrator;
@@ -19,3 +21,4 @@ pub mod recording;
 pub mod session;
 pub mod simulation;
 pub mod snapshot;
+pub mod trade;

@@ -63,8 +63,16 @@ struct RunArgs {
     #[arg(long, value_parser = parse_slab, allow_hyphen_values = true)]
     force_slab: Option<(f64, f64)>,
     /// Continue a run from its checkpoint (parameters come from the checkpoint).
-    #[arg(long, conflicts_with_all = ["bed", "kc", "omega", "preset"])]
+    #[arg(long, conflicts_with_all = ["bed", "kc", "omega", "preset", "set"])]
     resume: Option<PathBuf>,
+    /// Override a preset value, `section.key=value` (repeatable), e.g.
+    /// `--set time.dt_fraction=100 --set drive.omega=0.02`.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    set: Vec<String>,
+    /// Folder for results.json, the CSV tables and the figures (default: beside the
+    /// recording, `<recording>.results/`).
+    #[arg(long)]
+    results: Option<PathBuf>,
 }
 
 fn parse_slab(s: &str) -> Result<(f64, f64), String> {
@@ -140,6 +148,10 @@ enum Command {
         /// Thread counts to time, comma separated.
         #[arg(long, default_value = "1,2")]
         threads: String,
+        /// Override a preset value, `section.key=value` (repeatable), e.g.
+        /// `--set cell.opening_angle_deg=120` for a larger bed.
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
     },
     /// Recompute the results (fields, band fits, Bond number) from saved states.
     Analyze {
@@ -152,6 +164,43 @@ enum Command {
         /// z/H range of the eq. (6) and (7) fits.
         #[arg(long, default_value = "0.1,1.0", value_parser = parse_slab)]
         fit_range: (f64, f64),
+    },
+    /// Measure the speed-accuracy trade: run a ladder of settings for one kc, each in its
+    /// own process, and write a table (Markdown) and a cost-error plot (PNG).
+    Trade {
+        /// Adhesion stiffness kc [N/m, paper units].
+        #[arg(long, default_value_t = 50.0)]
+        kc: f64,
+        /// Settings, comma separated, each PRESET[:section.key=value...].
+        #[arg(
+            long,
+            value_delimiter = ',',
+            default_value = "quick,teaching,teaching:time.dt_fraction=100,standard:drive.omega=0.05"
+        )]
+        settings: Vec<String>,
+        /// Shear each setting for this many turns of the outer wall (duration = turns/Ω), so
+        /// that settings with different Ω see the same strain.
+        #[arg(long, default_value_t = 0.2, conflicts_with = "duration")]
+        revolutions: f64,
+        /// Shear each setting for this many simulated seconds instead.
+        #[arg(long)]
+        duration: Option<f64>,
+        /// The setting the others are compared with (default: the costliest per simulated
+        /// second, i.e. the finest time step and smallest particles).
+        #[arg(long)]
+        reference: Option<String>,
+        /// Folder of the runs (one results folder per setting).
+        #[arg(long, default_value = "recordings/trade")]
+        out: PathBuf,
+        /// Folder of the table and the plot (default: the runs folder).
+        #[arg(long)]
+        report: Option<PathBuf>,
+        /// Re-use finished runs found in the runs folder instead of running them again.
+        #[arg(long)]
+        reuse: bool,
+        /// Print each setting's cost estimate and stop.
+        #[arg(long)]
+        dry_run: bool,
     },
     /// Validate a preset and print what it derives.
     Check {
@@ -179,7 +228,7 @@ fn main() -> ExitCode {
 }
 
 fn load_params(args: &RunArgs) -> anyhow::Result<Params> {
-    let mut params = Params::load(&args.preset)?;
+    let mut params = Params::load_with(&args.preset, &args.set)?;
     if let Some(kc) = args.kc {
         params.material.kc = kc;
     }
@@ -269,8 +318,9 @@ fn dispatch(command: Command) -> anyhow::Result<()> {
             kc,
             steps,
             threads,
+            set,
         } => {
-            let mut params = Params::load(&preset)?;
+            let mut params = Params::load_with(&preset, &set)?;
             params.material.kc = kc;
             params.validate()?;
             let (bed, _) = load_or_prepare(&params, None)?;
@@ -285,7 +335,8 @@ fn dispatch(command: Command) -> anyhow::Result<()> {
                 let r = shearband::bench::run(&bed, &params, t, steps / 10, steps);
                 println!(
                     "threads {}: {:.3e} particle-steps/s ({} particles x {} steps in {:.2} s, \
-                     {:.2} contacts/particle, {:.2} list pairs/particle, {} rebuilds)",
+                     {:.2} contacts/particle, {:.2} list pairs/particle, {} rebuilds, \
+                     {:.0} bytes/particle of state)",
                     r.threads,
                     r.particle_steps_per_second(),
                     r.particles,
@@ -293,7 +344,15 @@ fn dispatch(command: Command) -> anyhow::Result<()> {
                     r.seconds,
                     r.contacts_per_particle,
                     r.pairs_per_particle,
-                    r.rebuilds
+                    r.rebuilds,
+                    r.memory_bytes as f64 / r.particles as f64
+                );
+            }
+            if let Some(peak) = shearband::trade::peak_memory_bytes() {
+                println!(
+                    "peak resident memory of the process: {:.1} MB ({:.0} bytes/particle)",
+                    peak as f64 / 1e6,
+                    peak as f64 / bed.particles.len() as f64
                 );
             }
             Ok(())
@@ -303,6 +362,27 @@ fn dispatch(command: Command) -> anyhow::Result<()> {
             out,
             fit_range,
         } => analyze_states(&states, &out, fit_range),
+        Command::Trade {
+            kc,
+            settings,
+            revolutions,
+            duration,
+            reference,
+            out,
+            report,
+            reuse,
+            dry_run,
+        } => trade(TradeArgs {
+            kc,
+            settings,
+            revolutions,
+            duration,
+            reference,
+            out,
+            report,
+            reuse,
+            dry_run,
+        }),
         Command::Check { preset } => {
             let params = Params::load(&preset)?;
             let d = params.derived();
@@ -487,24 +567,37 @@ fn run(args: &RunArgs) -> anyhow::Result<()> {
         );
         std::process::exit(130);
     }
-    let results_dir = sibling(&file, &session, "results");
+    let results_dir = args
+        .results
+        .clone()
+        .unwrap_or_else(|| sibling(&file, &session, "results"));
     if let Some((results, fields)) = session.results() {
-        results.write(&results_dir, &fields)?;
-        std::fs::write(
-            results_dir.join("overlap_force.csv"),
-            shearband::measure::analysis::overlap_force_scatter(&session.sim),
-        )?;
+        write_results(&results, &fields, &session.sim, &results_dir)?;
         eprintln!("{}", results.one_line());
-        eprintln!(
-            "results: {}/results.json (+ bands.csv, band_levels.csv, fields.csv)",
-            results_dir.display()
-        );
     }
     let state = sibling(&file, &session, "state");
+    let (session_name, session_kc) = (session.params.name.clone(), session.params.material.kc);
     let snapshot = Snapshot::take(&mut session.sim);
     snapshot.save(&state)?;
     let hash = snapshot.state_hash();
+    let particles = session.sim.particles.len();
     let summary = session.finish()?;
+    let cost = shearband::trade::RunCost {
+        preset: session_name,
+        kc: session_kc,
+        particles,
+        steps: summary.steps,
+        particle_steps: summary.particle_steps,
+        simulated_time: summary.simulated_time,
+        wall_seconds: summary.wall_seconds,
+        threads: rayon::current_num_threads(),
+        peak_memory_bytes: shearband::trade::peak_memory_bytes(),
+    };
+    std::fs::create_dir_all(&results_dir)?;
+    std::fs::write(
+        results_dir.join("run.json"),
+        serde_json::to_string_pretty(&cost)?,
+    )?;
     eprintln!(
         "done: {} steps, {:.3} s simulated in {:.1} s wall ({:.2e} particle-steps/s); \
          frames recorded {} (skipped {}); {}; inertial number {}",
@@ -569,13 +662,106 @@ fn analyze_states(
         surface_height(&sim),
         fit_range,
     );
-    results.write(out, &avg.fields())?;
-    std::fs::write(
-        out.join("overlap_force.csv"),
-        shearband::measure::analysis::overlap_force_scatter(&sim),
-    )?;
+    write_results(&results, &avg.fields(), &sim, out)?;
     println!("{}", results.one_line());
-    println!("results: {}/results.json", out.display());
+    Ok(())
+}
+
+/// results.json, the CSV tables, the Fig. 9 scatter and the PNG figures into `dir`. A
+/// figure that cannot be drawn is reported, not fatal: the numbers are already written.
+fn write_results(
+    results: &shearband::measure::analysis::Results,
+    fields: &[shearband::measure::fields::BinFields],
+    sim: &shearband::simulation::Simulation,
+    dir: &std::path::Path,
+) -> anyhow::Result<()> {
+    results
+        .write(dir, fields)
+        .with_context(|| format!("writing results to {}", dir.display()))?;
+    std::fs::write(
+        dir.join("overlap_force.csv"),
+        shearband::measure::analysis::overlap_force_scatter(sim),
+    )?;
+    match shearband::figures::write_figures(results, fields, dir) {
+        Ok(files) => eprintln!(
+            "results: {}/results.json, CSV tables and {} figures",
+            dir.display(),
+            files.len()
+        ),
+        Err(e) => eprintln!("warning: figures not drawn: {e:#}"),
+    }
+    Ok(())
+}
+
+struct TradeArgs {
+    kc: f64,
+    settings: Vec<String>,
+    revolutions: f64,
+    duration: Option<f64>,
+    reference: Option<String>,
+    out: PathBuf,
+    report: Option<PathBuf>,
+    reuse: bool,
+    dry_run: bool,
+}
+
+/// `shearband trade`: plan, run (or re-use) each setting, then the table and the plot.
+fn trade(a: TradeArgs) -> anyhow::Result<()> {
+    use shearband::trade::{Setting, load_measured, markdown, plot_rows, reference_index};
+    let settings: Vec<Setting> = a
+        .settings
+        .iter()
+        .map(|s| Setting::parse(s))
+        .collect::<anyhow::Result<_>>()?;
+    let runs = shearband::trade::runs_dir(&a.out, a.kc);
+    let mut plan = Vec::new();
+    for s in &settings {
+        let p = s.params(a.kc)?;
+        let d = p.derived();
+        let duration = a
+            .duration
+            .unwrap_or(a.revolutions / p.drive.omega.abs().max(1e-12));
+        let particle_steps = (duration / d.dt).ceil() * d.particle_count as f64;
+        println!(
+            "{:<45} {:>7} particles, dt = t_c/{}, {:.2} s of shear: ~{:.2e} particle-steps",
+            s.spec, d.particle_count, p.time.dt_fraction, duration, particle_steps
+        );
+        plan.push(duration);
+    }
+    if a.dry_run {
+        return Ok(());
+    }
+    let exe = std::env::current_exe().context("locating the shearband executable")?;
+    let mut rows = Vec::new();
+    for (s, duration) in settings.iter().zip(plan) {
+        let dir = runs.join(s.slug());
+        let measured = if a.reuse && dir.join("run.json").is_file() {
+            eprintln!("re-using {}", dir.display());
+            load_measured(s, &dir)?
+        } else {
+            eprintln!("running {} for {duration:.2} s of shear", s.spec);
+            shearband::trade::run_setting(&exe, s, a.kc, duration, &runs)?
+        };
+        rows.push(measured);
+    }
+    let reference = reference_index(&rows, a.reference.as_deref())?;
+    let command = std::env::args()
+        .skip(1)
+        .fold(String::from("shearband"), |acc, x| acc + " " + &x);
+    let table = markdown(&rows, reference, a.kc, &command);
+    let report = a.report.unwrap_or(a.out);
+    std::fs::create_dir_all(&report)?;
+    let md = report.join(format!("trade-kc{}.md", a.kc));
+    std::fs::write(&md, &table)?;
+    let png = report.join(format!("trade-kc{}.png", a.kc));
+    shearband::figures::write_trade_plot(
+        &png,
+        &format!("cost against error, kc = {} N/m", a.kc),
+        "cost [particle-steps]",
+        &plot_rows(&rows, reference),
+    )?;
+    println!("{table}");
+    println!("table: {}, plot: {}", md.display(), png.display());
     Ok(())
 }
 

@@ -41,7 +41,7 @@ impl Pair {
 }
 
 /// Candidate pairs within reach (a_i + a_j + skin), their contact history, and the
-/// reverse index used to gather pair forces per particle without write conflicts.
+/// reaction slots through which each pair hands its reaction to the second partner.
 #[derive(Clone, Debug, Default)]
 pub struct NeighborList {
     /// Sorted by (i, j, image).
@@ -52,8 +52,10 @@ pub struct NeighborList {
     pub d_eff: Vec<f64>,
     /// Pairs with first particle p are `pairs[first_start[p]..first_start[p+1]]`.
     pub first_start: Vec<u32>,
-    /// Indices of pairs whose second particle is p: `by_second[second_start[p]..second_start[p+1]]`.
-    pub by_second: Vec<u32>,
+    /// Reaction slots: the reactions on particle p are `second_start[p]..second_start[p+1]`
+    /// (its pairs as second partner, in pair order), and pair k writes slot
+    /// `second_slot[k]`, a permutation of the pairs.
+    pub second_slot: Vec<u32>,
     pub second_start: Vec<u32>,
     /// Positions at the last build; a rebuild is due once any particle moved skin/2.
     pub reference: Vec<DVec3>,
@@ -100,10 +102,10 @@ impl NeighborList {
         }
         let second_start = second_count.clone();
         let mut fill = second_count;
-        let mut by_second = vec![0u32; pairs.len()];
+        let mut second_slot = vec![0u32; pairs.len()];
         for (idx, p) in pairs.iter().enumerate() {
             let slot = &mut fill[p.j as usize];
-            by_second[*slot as usize] = idx as u32;
+            second_slot[idx] = *slot;
             *slot += 1;
         }
         Self {
@@ -111,7 +113,7 @@ impl NeighborList {
             states,
             d_eff,
             first_start,
-            by_second,
+            second_slot,
             second_start,
             reference: particles.pos.clone(),
             skin,

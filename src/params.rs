@@ -183,6 +183,8 @@ pub enum PresetError {
     Parse { path: PathBuf, message: String },
     #[error("preset {path}: {0}", path = .1.display())]
     Invalid(InvalidField, PathBuf),
+    #[error("override {text:?}: {reason}")]
+    Override { text: String, reason: String },
 }
 
 /// The SI quantities a simulation runs with, derived from [`Params`].
@@ -241,6 +243,36 @@ impl Params {
             source,
         })?;
         Self::from_toml(&text, &path)
+    }
+
+    /// [`Self::load`] with `key=value` overrides applied to the preset before it is parsed
+    /// (`section.key=value` or `name=value`, the value in TOML syntax: `time.dt_fraction=100`,
+    /// `drive.omega=0.02`). Unknown keys and out-of-range values are refused as in
+    /// a preset file.
+    pub fn load_with(name_or_path: &str, overrides: &[String]) -> Result<Self, PresetError> {
+        if overrides.is_empty() {
+            return Self::load(name_or_path);
+        }
+        let path = resolve_preset(name_or_path);
+        let text = std::fs::read_to_string(&path).map_err(|source| PresetError::Io {
+            path: path.clone(),
+            source,
+        })?;
+        let mut table: toml::Table = toml::from_str(&text).map_err(|e| PresetError::Parse {
+            path: path.clone(),
+            message: e.to_string(),
+        })?;
+        for o in overrides {
+            apply_override(&mut table, o)?;
+        }
+        // Errors point into the re-serialised text; say which overrides made it.
+        Self::from_toml(&table.to_string(), &path).map_err(|e| match e {
+            PresetError::Parse { path, message } => PresetError::Parse {
+                path,
+                message: format!("(with overrides {}) {message}", overrides.join(" ")),
+            },
+            other => other,
+        })
     }
 
     /// Parses and validates preset text; `path` only labels errors.
@@ -569,6 +601,40 @@ impl Params {
         let inertial = strain_rate * diameter / (p_top / d.density).sqrt();
         (mean_force, inertial)
     }
+}
+
+/// Sets one `section.key=value` (or top-level `key=value`) in a parsed preset.
+fn apply_override(table: &mut toml::Table, text: &str) -> Result<(), PresetError> {
+    let fail = |reason: &str| PresetError::Override {
+        text: text.to_string(),
+        reason: reason.to_string(),
+    };
+    let (key, value) = text
+        .split_once('=')
+        .ok_or_else(|| fail("expected section.key=value, e.g. time.dt_fraction=100"))?;
+    let (key, raw) = (key.trim(), value.trim());
+    // A bare word that is not a TOML value (a name) is taken as a string.
+    let value = toml::from_str::<toml::Table>(&format!("v = {raw}"))
+        .ok()
+        .and_then(|mut t| t.remove("v"))
+        .unwrap_or_else(|| toml::Value::String(raw.to_string()));
+    let (section, field) = match key.split_once('.') {
+        Some((s, f)) => (Some(s), f),
+        None => (None, key),
+    };
+    if field.is_empty() || field.contains('.') {
+        return Err(fail("the key must be section.key or a top-level key"));
+    }
+    let target = match section {
+        None => table,
+        Some(s) => table
+            .entry(s)
+            .or_insert_with(|| toml::Value::Table(toml::Table::new()))
+            .as_table_mut()
+            .ok_or_else(|| fail(&format!("`{s}` is not a section")))?,
+    };
+    target.insert(field.to_string(), value);
+    Ok(())
 }
 
 /// `teaching` → `presets/teaching.toml`; anything with a slash or `.toml` is a path.

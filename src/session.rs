@@ -518,7 +518,7 @@ impl Session {
             stats: self.last_stats,
             inertial_number: self.inertial_number(),
         };
-        let results = self.results().map(|(r, _)| r);
+        let results = self.results();
         if let Some(mut r) = self.recorder.take() {
             if let Some(results) = results {
                 r.send(Message::Results(Box::new(results)));

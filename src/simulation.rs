@@ -4,7 +4,7 @@ use glam::DVec3;
 use rayon::prelude::*;
 
 use crate::contact::ContactLaw;
-use crate::forces::{Environment, PairForce, compute_forces};
+use crate::forces::{Environment, PairForce, Reaction, compute_forces};
 use crate::geometry::{Cell, ZRotation};
 use crate::integrator::kick_drift;
 use crate::neighbor::NeighborList;
@@ -19,6 +19,8 @@ pub struct Simulation {
     pub neighbors: NeighborList,
     /// Last force evaluation of every pair in `neighbors` (same order).
     pub pair_forces: Vec<PairForce>,
+    /// Scratch space of the force pass (reactions handed to second partners).
+    reactions: Vec<Reaction>,
     pub env: Environment,
     /// Time step [s].
     pub dt: f64,
@@ -104,6 +106,7 @@ impl Simulation {
                 ..NeighborList::default()
             },
             pair_forces: Vec::new(),
+            reactions: Vec::new(),
             env,
             dt,
             time: 0.0,
@@ -145,6 +148,7 @@ impl Simulation {
             &mut self.particles,
             &mut self.neighbors,
             &mut self.pair_forces,
+            &mut self.reactions,
             &self.cell,
             &self.law,
             self.env,
@@ -159,6 +163,32 @@ impl Simulation {
         self.evaluate_forces(0.0, 0.0);
     }
 
+    /// Bytes held by the state and the force pass (particles, neighbour list with history,
+    /// pair records, reactions): the memory a step touches.
+    pub fn memory_bytes(&self) -> usize {
+        use std::mem::size_of_val as bytes;
+        let p = &self.particles;
+        let n = &self.neighbors;
+        bytes(&p.pos[..])
+            + bytes(&p.vel[..])
+            + bytes(&p.ang_vel[..])
+            + bytes(&p.force[..])
+            + bytes(&p.torque[..])
+            + bytes(&p.radius[..])
+            + bytes(&p.mass[..])
+            + bytes(&p.kind[..])
+            + bytes(&p.wall_contacts[..])
+            + bytes(&n.pairs[..])
+            + bytes(&n.states[..])
+            + bytes(&n.d_eff[..])
+            + bytes(&n.first_start[..])
+            + bytes(&n.second_slot[..])
+            + bytes(&n.second_start[..])
+            + bytes(&n.reference[..])
+            + bytes(&self.pair_forces[..])
+            + bytes(&self.reactions[..])
+    }
+
     /// Recomputes the per-pair records (for measurement) on scratch copies of the state, so
     /// the contact history and the particles' forces stay bit-for-bit as they are.
     pub fn recompute_pair_records(&mut self) {
@@ -168,6 +198,7 @@ impl Simulation {
             &mut particles,
             &mut neighbors,
             &mut self.pair_forces,
+            &mut self.reactions,
             &self.cell,
             &self.law,
             self.env,

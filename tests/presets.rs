@@ -30,7 +30,7 @@ fn with_line(key: &str, line: Option<&str>) -> String {
 
 #[test]
 fn every_shipped_preset_is_valid() {
-    for name in ["teaching", "standard", "paper"] {
+    for name in ["teaching", "quick", "standard", "paper"] {
         let p = Params::load(name).unwrap_or_else(|e| panic!("{name}: {e}"));
         assert_eq!(p.name, name);
         assert!(p.warnings().is_empty(), "{name}: {:?}", p.warnings());
@@ -296,4 +296,41 @@ fn bad_input_exits_with_code_2() {
         .unwrap();
     assert_eq!(out.status.code(), Some(0));
     assert!(String::from_utf8_lossy(&out.stdout).contains("stability limit"));
+}
+
+#[test]
+fn overrides_change_one_value_and_are_validated_like_a_preset() {
+    let set = |o: &[&str]| {
+        Params::load_with(
+            "teaching",
+            &o.iter().map(|s| s.to_string()).collect::<Vec<_>>(),
+        )
+    };
+    let base = Params::load("teaching").unwrap();
+    let p = set(&["time.dt_fraction=100", "drive.omega=0.02", "name=fine"]).unwrap();
+    assert_eq!(p.time.dt_fraction, 100.0);
+    assert_eq!(p.drive.omega, 0.02);
+    assert_eq!(p.name, "fine");
+    // Nothing else moved.
+    assert_eq!(p.material, base.material);
+    assert_eq!(p.cell, base.cell);
+    // An integer is accepted for a float field.
+    assert_eq!(
+        set(&["time.dt_fraction=40"]).unwrap().time.dt_fraction,
+        40.0
+    );
+
+    let err = |o: &[&str]| set(o).unwrap_err().to_string();
+    let e = err(&["time.dt_fractoin=100"]);
+    assert!(e.contains("did you mean `dt_fraction`"), "{e}");
+    let e = err(&["material.kp=-5"]);
+    assert!(e.contains("material.kp"), "{e}");
+    let e = err(&["time.dt_fraction=2"]);
+    assert!(e.contains("stability limit"), "{e}");
+    let e = err(&["dt_fraction"]);
+    assert!(e.contains("section.key=value"), "{e}");
+    let e = err(&["time.dt.fraction=3"]);
+    assert!(e.contains("section.key"), "{e}");
+    let e = err(&["name.x=3"]);
+    assert!(e.contains("`name` is not a section"), "{e}");
 }

@@ -69,10 +69,13 @@ pub struct BandPdfs {
     /// Eq. (9) tail fit of `all`: (α, error), (f0, error).
     pub alpha: Option<(f64, f64)>,
     pub f0: Option<(f64, f64)>,
+    /// The fit's log-normalisation c of ln P = c − (f*/f0)^α (to draw the curve).
+    #[serde(default)]
+    pub tail_log_norm: Option<f64>,
 }
 
 /// Everything [`analyze`] derives, SI units.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Results {
     /// Averaging window [s] and snapshots in it.
     pub window: (f64, f64),
@@ -101,6 +104,10 @@ pub struct Results {
     pub band_levels: Vec<PressureLevel>,
     /// Force PDFs inside the band below half the filling height.
     pub band_pdfs: BandPdfs,
+    /// PDF of f* (all contacts) of each pressure level, parallel to `band_levels`
+    /// (Figs. 14-15).
+    #[serde(default)]
+    pub level_pdfs: Vec<Distribution>,
 }
 
 /// Mean radius ⟨a⟩ and mean squared radius ⟨a²⟩ of the mobile particles [m, m²].
@@ -204,6 +211,7 @@ pub fn analyze(
             .collect()
     };
     let hist = &avg.forces;
+    let mut level_pdfs = Vec::new();
     let band_levels = bands
         .iter()
         .map(|band| {
@@ -230,6 +238,7 @@ pub fn analyze(
             if l.mean_force > 0.0 {
                 l.local_bond_simulated = -all.most_attractive / l.mean_force;
             }
+            level_pdfs.push(all);
             l
         })
         .collect::<Vec<PressureLevel>>();
@@ -256,6 +265,7 @@ pub fn analyze(
         neutral: hist.distribution(&deep, Class::Neutral),
         alpha: tail.as_ref().map(|f| (f.params[2], f.errors[2])),
         f0: tail.as_ref().map(|f| (f.params[1], f.errors[1])),
+        tail_log_norm: tail.as_ref().map(|f| f.params[0]),
         all,
     };
 
@@ -277,6 +287,7 @@ pub fn analyze(
         bond_number,
         band_levels,
         band_pdfs,
+        level_pdfs,
     }
 }
 
@@ -401,7 +412,8 @@ impl Results {
         )
     }
 
-    /// Writes `results.json` and CSV tables (`bands.csv`, `band_levels.csv`) into `dir`.
+    /// Writes `results.json` and CSV tables (`bands.csv`, `band_levels.csv`, `pdfs.csv`,
+    /// `level_pdfs.csv`, `fields.csv`) into `dir`.
     pub fn write(&self, dir: &std::path::Path, fields: &[BinFields]) -> std::io::Result<()> {
         std::fs::create_dir_all(dir)?;
         let json = serde_json::to_string_pretty(self).map_err(std::io::Error::other)?;
@@ -472,6 +484,16 @@ impl Results {
             );
         }
         std::fs::write(dir.join("pdfs.csv"), pdfs)?;
+        let mut per_level = String::from(
+            "# PDF of f* = f/<f> of all contacts inside the band, per height (pressure level);\n\
+             # pressure in Pa\nz_m,pressure_pa,f_star,pdf,counts\n",
+        );
+        for (l, d) in self.band_levels.iter().zip(&self.level_pdfs) {
+            for ((f, v), c) in d.f_star.iter().zip(&d.pdf).zip(&d.counts) {
+                per_level += &format!("{},{},{f},{v},{c}\n", l.z, l.pressure);
+            }
+        }
+        std::fs::write(dir.join("level_pdfs.csv"), per_level)?;
         let mut table = String::from(
             "# time-averaged toroidal fields; SI units\n\
              r_m,z_m,volume_fraction,omega_over_Omega,pressure_pa,coordination,mean_force_n,samples\n",

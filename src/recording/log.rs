@@ -14,10 +14,10 @@ use rerun::blueprint::{
     BarChartView, Blueprint, ContainerLike, Grid, Horizontal, Spatial2DView, Spatial3DView, Tabs,
     TextDocumentView, TextLogView, TimePanel, TimeSeriesView, Vertical,
 };
-use rerun::components::{Color, Radius, TextLogLevel};
+use rerun::components::{Color, MediaType, Radius, TextLogLevel};
 use rerun::{
-    BarChart, LineStrips2D, LineStrips3D, Points3D, RecordingStream, RecordingStreamBuilder,
-    Scalars, SeriesLines, TextDocument, TextLog, ViewCoordinates,
+    BarChart, EncodedImage, LineStrips2D, LineStrips3D, Points3D, RecordingStream,
+    RecordingStreamBuilder, Scalars, SeriesLines, TextDocument, TextLog, ViewCoordinates,
 };
 
 use super::Sink;
@@ -25,6 +25,7 @@ use super::frame::{ForceNetwork, Frame, Scene, Segment};
 use super::style;
 use crate::geometry::Cell;
 use crate::measure::analysis::{Results, format_pm};
+use crate::measure::fields::BinFields;
 use crate::measure::profile::{BandFit, Profile};
 
 /// Name of the simulated-time timeline (duration, s).
@@ -82,6 +83,9 @@ pub mod paths {
     pub const RESULTS_WIDTH: &str = "results/band_width";
     /// PDF of f* inside the band below H/2 (Fig. 14), bar chart.
     pub const RESULTS_PDF: &str = "results/force_pdf";
+    /// The PNG figures of the results folder (eq. 5-9 fits drawn), one image each under
+    /// `results/figures/<name>` (name without `.png`).
+    pub const RESULTS_FIGURES: &str = "results/figures";
 }
 
 /// The stats scalars with their series names (units in brackets).
@@ -95,6 +99,15 @@ const STATS_SERIES: [(&str, &str); 6] = [
         paths::PARTICLE_STEPS_PER_SECOND,
         "particle steps per second [1/s]",
     ),
+];
+
+/// Figures of the results (file stems of [`crate::figures`]) and their tab titles.
+const FIGURE_TABS: [(&str, &str); 5] = [
+    ("omega_profiles", "results: ω/Ω(r), eq. (5)"),
+    ("band_position_width", "results: Rc(z), W(z), eqs. (6)-(7)"),
+    ("force_pdfs", "results: force PDFs, eq. (9)"),
+    ("forces_vs_pressure", "results: ⟨f⟩(p), eq. (8)"),
+    ("anisotropy", "results: f' along strain axes"),
 ];
 
 /// Opens the recording stream on `sink`, with the default layout and the static series styles.
@@ -160,14 +173,23 @@ fn blueprint() -> Blueprint {
     ]);
     let forces =
         Spatial3DView::new("force network (Fig. 8)").with_contents(["+ /forces/**", "+ /cell/**"]);
-    let profile = Tabs::new([
+    let mut profile_tabs: Vec<ContainerLike> = vec![
         BarChartView::new("ω/Ω(r) at the top, x = r/⟨d⟩")
             .with_origin("/profiles/bars")
             .into(),
         Spatial2DView::new("ω/Ω vs r/⟨d⟩ (2D, y down)")
             .with_origin("/profiles/omega_top")
             .into(),
-    ]);
+    ];
+    // The end-of-run figures (empty until the results arrive).
+    for (stem, title) in FIGURE_TABS {
+        profile_tabs.push(
+            Spatial2DView::new(title)
+                .with_origin(format!("/{}/{stem}", paths::RESULTS_FIGURES))
+                .into(),
+        );
+    }
+    let profile = Tabs::new(profile_tabs);
     let mut plots: Vec<ContainerLike> = vec![
         TimeSeriesView::new("Rc, W [mm]")
             .with_contents(["+ /profiles/rc", "+ /profiles/width"])
@@ -187,6 +209,9 @@ fn blueprint() -> Blueprint {
         TextLogView::new("segments").with_origin("/run/log").into(),
         TextDocumentView::new("summary")
             .with_origin("/run/summary")
+            .into(),
+        TextDocumentView::new("results")
+            .with_origin(format!("/{}", paths::RESULTS))
             .into(),
     ]);
     let right = Vertical::new([
@@ -496,9 +521,23 @@ fn log_profile(
     Ok(())
 }
 
-/// Logs the analysis of the averaging window, static: a Markdown table and bar charts of
-/// the band position and width against z/H (Fig. 7) and the band's force PDF (Fig. 14).
-pub fn log_results(rec: &RecordingStream, r: &Results) -> anyhow::Result<()> {
+/// Logs the analysis of the averaging window, static: a Markdown table, bar charts of
+/// the band position and width against z/H (Fig. 7) and the band's force PDF (Fig. 14),
+/// and the figures with the fitted curves of eqs. (5)-(9) as images.
+pub fn log_results(rec: &RecordingStream, r: &Results, fields: &[BinFields]) -> anyhow::Result<()> {
+    match crate::figures::render_figures(r, fields) {
+        Ok(figures) => {
+            for f in figures {
+                let stem = f.name.trim_end_matches(".png");
+                rec.log_static(
+                    format!("{}/{stem}", paths::RESULTS_FIGURES),
+                    &EncodedImage::new(f.png).with_media_type(MediaType::png()),
+                )?;
+            }
+        }
+        // The tables and bars below still carry the numbers.
+        Err(e) => eprintln!("warning: figures not logged: {e:#}"),
+    }
     rec.log_static(
         paths::RESULTS,
         &TextDocument::from_markdown(results_markdown(r)),

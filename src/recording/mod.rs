@@ -32,8 +32,13 @@ pub enum Message {
     Scene(Box<Scene>),
     Segment(Box<Segment>),
     Frame(Box<Frame>),
-    /// Analysis of the averaging window.
-    Results(Box<crate::measure::analysis::Results>),
+    /// Analysis of the averaging window, with the fields it was made from (for figures).
+    Results(
+        Box<(
+            crate::measure::analysis::Results,
+            Vec<crate::measure::fields::BinFields>,
+        )>,
+    ),
     /// Final text (summary of the run), logged before the stream is flushed.
     Summary(String),
 }
@@ -69,7 +74,7 @@ impl Recorder {
                                 log::log_frame(&rec, &f, s)?;
                             }
                         }
-                        Message::Results(r) => log::log_results(&rec, &r)?,
+                        Message::Results(r) => log::log_results(&rec, &r.0, &r.1)?,
                         Message::Summary(text) => log::log_summary(&rec, &text)?,
                     }
                 }

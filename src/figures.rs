@@ -1,0 +1,595 @@
+//! PNG figures of a run's results, the paper's plots for a person to look at: ω/Ω(r) with
+//! the eq. (5) fits (Fig. 5), Rc(z) and W(z) with eqs. (6)-(7) (Fig. 7), force PDFs with
+//! the eq. (9) tail (Figs. 14-16, 19), ⟨f⟩ against p with eq. (8) (Fig. 10) and the force
+//! anisotropy f' against p (Fig. 18).
+//!
+//! Drawn with plotters into an RGB buffer and encoded with `png`; text uses DejaVu Sans from
+//! the `dejavu` crate, so no system font is needed (a fresh machine or CI may have none).
+//! The same PNGs go into the results folder and into the recording.
+
+use std::path::{Path, PathBuf};
+use std::sync::Once;
+
+use anyhow::{Context, anyhow};
+use plotters::coord::Shift;
+use plotters::prelude::*;
+
+use crate::measure::analysis::Results;
+use crate::measure::distributions::Distribution;
+use crate::measure::fields::BinFields;
+use crate::measure::fit::{ErfProfile, Model, RiesWidth, StretchedExpTail, UngerPosition};
+
+const SIZE: (u32, u32) = (900, 600);
+const FONT: &str = "sans-serif";
+/// Series colours: blue, red, green, orange, purple (colour-blind friendly enough for four).
+const PALETTE: [RGBColor; 5] = [
+    RGBColor(31, 119, 180),
+    RGBColor(214, 39, 40),
+    RGBColor(44, 160, 44),
+    RGBColor(255, 127, 14),
+    RGBColor(148, 103, 189),
+];
+
+type Area<'a> = DrawingArea<BitMapBackend<'a>, Shift>;
+
+/// Draws a chart's series labels in the upper right corner.
+macro_rules! legend {
+    ($chart:expr) => {
+        $chart
+            .configure_series_labels()
+            .label_font((FONT, 14))
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .position(SeriesLabelPosition::UpperRight)
+            .draw()
+            .map_err(plot_err)
+    };
+}
+
+fn register_font() {
+    static ONCE: Once = Once::new();
+    ONCE.call_once(|| {
+        // The bytes are valid TrueType; registration can only fail on a malformed font.
+        let _ = plotters::style::register_font(
+            FONT,
+            plotters::style::FontStyle::Normal,
+            dejavu::sans::regular(),
+        );
+    });
+}
+
+/// plotters' errors carry the backend type; flatten them to text.
+fn plot_err<E: std::fmt::Display>(e: E) -> anyhow::Error {
+    anyhow!("drawing a figure: {e}")
+}
+
+/// Range of some values padded by 5 %, or `fallback` if there are none.
+fn span(values: impl Iterator<Item = f64>, fallback: (f64, f64)) -> (f64, f64) {
+    let (lo, hi) = values
+        .filter(|v| v.is_finite())
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+            (a.min(v), b.max(v))
+        });
+    if !lo.is_finite() {
+        return fallback;
+    }
+    let pad = 0.05 * (hi - lo).max(1e-12 * hi.abs().max(1.0));
+    (lo - pad, hi + pad)
+}
+
+/// One rendered figure: its file name and PNG bytes.
+pub struct Figure {
+    pub name: &'static str,
+    pub png: Vec<u8>,
+}
+
+/// Draws with `f` on a white canvas and encodes the result as PNG.
+fn render(f: impl Fn(&Area) -> anyhow::Result<()>) -> anyhow::Result<Vec<u8>> {
+    let (w, h) = SIZE;
+    let mut rgb = vec![255u8; (w * h * 3) as usize];
+    {
+        let root = BitMapBackend::with_buffer(&mut rgb, SIZE).into_drawing_area();
+        f(&root)?;
+        root.present().map_err(plot_err)?;
+    }
+    let mut png = Vec::new();
+    {
+        let mut encoder = png::Encoder::new(&mut png, w, h);
+        encoder.set_color(png::ColorType::Rgb);
+        encoder.set_depth(png::BitDepth::Eight);
+        let mut writer = encoder.write_header()?;
+        writer.write_image_data(&rgb)?;
+    }
+    Ok(png)
+}
+
+/// Renders every figure the results allow (none for a run without a band fit).
+pub fn render_figures(results: &Results, fields: &[BinFields]) -> anyhow::Result<Vec<Figure>> {
+    register_font();
+    let mut out = Vec::new();
+    let mut add = |name: &'static str, png: Vec<u8>| out.push(Figure { name, png });
+    if !results.bands.is_empty() {
+        add(
+            "omega_profiles.png",
+            render(|a| omega_profiles(a, results, fields))?,
+        );
+        add(
+            "band_position_width.png",
+            render(|a| band_shape(a, results))?,
+        );
+    }
+    if results.band_pdfs.all.contacts > 0.0 {
+        add("force_pdfs.png", render(|a| force_pdfs(a, results))?);
+    }
+    if results.band_levels.iter().any(|l| l.contacts > 0.0) {
+        add(
+            "forces_vs_pressure.png",
+            render(|a| forces_vs_pressure(a, results))?,
+        );
+        add("anisotropy.png", render(|a| anisotropy(a, results))?);
+    }
+    Ok(out)
+}
+
+/// Writes every figure the results allow into `dir`; returns the files written.
+pub fn write_figures(
+    results: &Results,
+    fields: &[BinFields],
+    dir: &Path,
+) -> anyhow::Result<Vec<PathBuf>> {
+    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    let mut written = Vec::new();
+    for fig in render_figures(results, fields)? {
+        let path = dir.join(fig.name);
+        std::fs::write(&path, &fig.png).with_context(|| format!("writing {}", path.display()))?;
+        written.push(path);
+    }
+    Ok(written)
+}
+
+/// Fig. 5: ω/Ω against r at four heights, with the eq. (5) fit of each.
+fn omega_profiles(root: &Area, res: &Results, fields: &[BinFields]) -> anyhow::Result<()> {
+    let (r0, r1) = span(fields.iter().map(|b| b.r * 1e3), (0.0, 1.0));
+    let mut chart = ChartBuilder::on(root)
+        .caption("angular velocity profiles, eq. (5) fits", (FONT, 22))
+        .margin(15)
+        .x_label_area_size(45)
+        .y_label_area_size(60)
+        .build_cartesian_2d(r0..r1, -0.1f64..1.1)
+        .map_err(plot_err)?;
+    chart
+        .configure_mesh()
+        .x_desc("r [mm]")
+        .y_desc("ω/Ω")
+        .label_style((FONT, 15))
+        .draw()
+        .map_err(plot_err)?;
+    let n = res.bands.len();
+    let picks: Vec<usize> = if n <= 4 {
+        (0..n).collect()
+    } else {
+        vec![0, n / 3, 2 * n / 3, n - 1]
+    };
+    for (c, &k) in picks.iter().enumerate() {
+        let band = res.bands[k];
+        let color = PALETTE[c % PALETTE.len()];
+        let row: Vec<&BinFields> = fields
+            .iter()
+            .filter(|b| (b.z - band.z).abs() < 1e-9 && b.samples >= 3.0)
+            .collect();
+        chart
+            .draw_series(
+                row.iter()
+                    .map(|b| Circle::new((b.r * 1e3, b.omega), 3, color.filled())),
+            )
+            .map_err(plot_err)?;
+        let p = [band.a1, band.a2, band.rc, band.width];
+        let curve = (0..=200).map(|s| {
+            let r = r0 + (r1 - r0) * s as f64 / 200.0;
+            (r, ErfProfile.value(r * 1e-3, &p))
+        });
+        chart
+            .draw_series(LineSeries::new(curve, color.stroke_width(2)))
+            .map_err(plot_err)?
+            .label(format!(
+                "z/H = {:.2}: Rc = {:.1} mm, W = {:.1} mm",
+                band.z / res.fill_height,
+                band.rc * 1e3,
+                band.width * 1e3
+            ))
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color));
+    }
+    legend!(chart)
+}
+
+/// Fig. 7: band centre Rc(z) with eq. (6) and width W(z) with eq. (7), side by side.
+fn band_shape(root: &Area, res: &Results) -> anyhow::Result<()> {
+    let panels = root.split_evenly((1, 2));
+    let h = res.fill_height;
+    let zs: Vec<f64> = res.bands.iter().map(|b| b.z / h).collect();
+
+    let (x0, x1) = span(
+        res.bands
+            .iter()
+            .flat_map(|b| [b.rc - b.rc_error, b.rc + b.rc_error])
+            .chain([res.split_radius])
+            .map(|v| v * 1e3),
+        (0.0, 1.0),
+    );
+    let mut left = ChartBuilder::on(&panels[0])
+        .caption("band centre, eq. (6)", (FONT, 20))
+        .margin(12)
+        .x_label_area_size(45)
+        .y_label_area_size(50)
+        .build_cartesian_2d(x0..x1, 0f64..1.05)
+        .map_err(plot_err)?;
+    left.configure_mesh()
+        .x_desc("Rc [mm]")
+        .y_desc("z/H")
+        .label_style((FONT, 14))
+        .draw()
+        .map_err(plot_err)?;
+    let blue = PALETTE[0];
+    left.draw_series(res.bands.iter().zip(&zs).map(|(b, &z)| {
+        ErrorBar::new_horizontal(
+            z,
+            (b.rc - b.rc_error) * 1e3,
+            b.rc * 1e3,
+            (b.rc + b.rc_error) * 1e3,
+            blue.filled(),
+            6,
+        )
+    }))
+    .map_err(plot_err)?
+    .label("eq. (5) fits")
+    .legend(move |(x, y)| Circle::new((x + 10, y), 3, blue.filled()));
+    if let Some((beta, err)) = res.beta {
+        let model = UngerPosition {
+            height: h,
+            split: res.split_radius,
+        };
+        let red = PALETTE[1];
+        let curve = (0..=200).filter_map(|s| {
+            let rc = (x0 + (x1 - x0) * s as f64 / 200.0) * 1e-3;
+            let z = model.value(rc, &[beta]) / h;
+            (z.is_finite() && (0.0..=1.05).contains(&z)).then_some((rc * 1e3, z))
+        });
+        left.draw_series(LineSeries::new(curve, red.stroke_width(2)))
+            .map_err(plot_err)?
+            .label(format!("eq. (6), β = {beta:.2} ± {err:.2}"))
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], red));
+    }
+    legend!(left)?;
+
+    let (_, w1) = span(
+        res.bands
+            .iter()
+            .map(|b| b.width + b.width_error)
+            .chain(res.ries_width_top.map(|w| w.0))
+            .map(|v| v * 1e3),
+        (0.0, 1.0),
+    );
+    let mut right = ChartBuilder::on(&panels[1])
+        .caption("band width, eq. (7)", (FONT, 20))
+        .margin(12)
+        .x_label_area_size(45)
+        .y_label_area_size(50)
+        .build_cartesian_2d(0f64..w1, 0f64..1.05)
+        .map_err(plot_err)?;
+    right
+        .configure_mesh()
+        .x_desc("W [mm]")
+        .y_desc("z/H")
+        .label_style((FONT, 14))
+        .draw()
+        .map_err(plot_err)?;
+    right
+        .draw_series(res.bands.iter().zip(&zs).map(|(b, &z)| {
+            ErrorBar::new_horizontal(
+                z,
+                (b.width - b.width_error).max(0.0) * 1e3,
+                b.width * 1e3,
+                (b.width + b.width_error) * 1e3,
+                blue.filled(),
+                6,
+            )
+        }))
+        .map_err(plot_err)?
+        .label("eq. (5) fits")
+        .legend(move |(x, y)| Circle::new((x + 10, y), 3, blue.filled()));
+    if let (Some((w_top, _)), Some((gamma, _))) = (res.ries_width_top, res.ries_gamma) {
+        let red = PALETTE[1];
+        let curve = (1..=200).map(|s| {
+            let x = s as f64 / 200.0;
+            (RiesWidth.value(x, &[w_top, gamma]) * 1e3, x)
+        });
+        right
+            .draw_series(LineSeries::new(curve, red.stroke_width(2)))
+            .map_err(plot_err)?
+            .label(format!(
+                "eq. (7), W_top = {:.1} mm, γ = {gamma:.2}",
+                w_top * 1e3
+            ))
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], red));
+    }
+    legend!(right)
+}
+
+/// Figs. 14 and 19: PDFs of f* in the deep band, all contacts and per strain-rate axis, on
+/// a log scale, with the eq. (9) tail fit.
+fn force_pdfs(root: &Area, res: &Results) -> anyhow::Result<()> {
+    let p = &res.band_pdfs;
+    let series: [(&str, &Distribution); 4] = [
+        ("all contacts", &p.all),
+        ("compressive axis", &p.compressive),
+        ("tensile axis", &p.tensile),
+        ("neutral axis", &p.neutral),
+    ];
+    let positive = |d: &Distribution| -> Vec<(f64, f64)> {
+        d.f_star
+            .iter()
+            .zip(&d.pdf)
+            .filter(|(_, v)| **v > 0.0)
+            .map(|(f, v)| (*f, *v))
+            .collect()
+    };
+    let all = positive(&p.all);
+    let (x0, x1) = span(all.iter().map(|(f, _)| *f), (-1.0, 5.0));
+    let y_max = all.iter().map(|(_, v)| *v).fold(1e-3, f64::max) * 2.0;
+    let y_min = (y_max * 1e-5).max(
+        all.iter()
+            .map(|(_, v)| *v)
+            .fold(f64::INFINITY, f64::min)
+            .min(y_max)
+            * 0.5,
+    );
+    let mut chart = ChartBuilder::on(root)
+        .caption(
+            "force PDFs in the band below H/2, eq. (9) tail fit",
+            (FONT, 22),
+        )
+        .margin(15)
+        .x_label_area_size(45)
+        .y_label_area_size(70)
+        .build_cartesian_2d(x0..x1, (y_min..y_max).log_scale())
+        .map_err(plot_err)?;
+    chart
+        .configure_mesh()
+        .x_desc("f* = f/⟨f⟩")
+        .y_desc("P(f*)")
+        .label_style((FONT, 15))
+        .draw()
+        .map_err(plot_err)?;
+    for (c, (name, d)) in series.iter().enumerate() {
+        let pts = positive(d);
+        if pts.is_empty() {
+            continue;
+        }
+        let color = PALETTE[c];
+        chart
+            .draw_series(LineSeries::new(pts.clone(), color.stroke_width(1)))
+            .map_err(plot_err)?;
+        chart
+            .draw_series(pts.iter().map(|pt| Circle::new(*pt, 2, color.filled())))
+            .map_err(plot_err)?
+            .label(format!("{name} ({:.0} contacts)", d.contacts))
+            .legend(move |(x, y)| Circle::new((x + 10, y), 3, color.filled()));
+    }
+    if let (Some((alpha, _)), Some((f0, _)), Some(c)) = (p.alpha, p.f0, p.tail_log_norm) {
+        let black = BLACK;
+        let curve = (0..=200).filter_map(|s| {
+            let f = 1.0 + (x1 - 1.0) * s as f64 / 200.0;
+            let v = StretchedExpTail.value(f, &[c, f0, alpha]).exp();
+            (v >= y_min).then_some((f, v))
+        });
+        chart
+            .draw_series(LineSeries::new(curve, black.stroke_width(2)))
+            .map_err(plot_err)?
+            .label(format!("eq. (9) tail: α = {alpha:.2}, f0 = {f0:.2}"))
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], black));
+    }
+    legend!(chart)
+}
+
+/// Figs. 10-12: ⟨f⟩, ⟨f_pos⟩, ⟨f_neg⟩ inside the band against p, with eq. (8).
+fn forces_vs_pressure(root: &Area, res: &Results) -> anyhow::Result<()> {
+    let levels: Vec<_> = res
+        .band_levels
+        .iter()
+        .filter(|l| l.contacts > 0.0)
+        .collect();
+    let (p0, p1) = span(levels.iter().map(|l| l.pressure), (0.0, 1.0));
+    let (f0, f1) = span(
+        levels.iter().flat_map(|l| {
+            [
+                l.mean_force,
+                l.eq8_mean_force,
+                l.mean_positive_force,
+                l.mean_negative_force,
+            ]
+            .map(|v| v * 1e3)
+        }),
+        (0.0, 1.0),
+    );
+    let mut chart = ChartBuilder::on(root)
+        .caption("contact forces in the band against pressure", (FONT, 22))
+        .margin(15)
+        .x_label_area_size(45)
+        .y_label_area_size(60)
+        .build_cartesian_2d(p0..p1, f0..f1)
+        .map_err(plot_err)?;
+    chart
+        .configure_mesh()
+        .x_desc("p [Pa]")
+        .y_desc("force [mN]")
+        .label_style((FONT, 15))
+        .draw()
+        .map_err(plot_err)?;
+    type Pick = fn(&crate::measure::analysis::PressureLevel) -> f64;
+    let series: [(&str, Pick); 4] = [
+        ("⟨f⟩", |l| l.mean_force),
+        ("eq. (8): 4π⟨a²⟩p/(φC)", |l| l.eq8_mean_force),
+        ("⟨f_pos⟩", |l| l.mean_positive_force),
+        ("⟨f_neg⟩", |l| l.mean_negative_force),
+    ];
+    for (c, (name, pick)) in series.iter().enumerate() {
+        let color = PALETTE[c];
+        let pts: Vec<(f64, f64)> = levels.iter().map(|l| (l.pressure, pick(l) * 1e3)).collect();
+        chart
+            .draw_series(LineSeries::new(pts.clone(), color.stroke_width(2)))
+            .map_err(plot_err)?
+            .label(*name)
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color));
+        chart
+            .draw_series(pts.iter().map(|pt| Circle::new(*pt, 3, color.filled())))
+            .map_err(plot_err)?;
+    }
+    legend!(chart)
+}
+
+/// Fig. 18: f' = ⟨f_i⟩ − ⟨f⟩ along the compressive, tensile and neutral axes against p.
+fn anisotropy(root: &Area, res: &Results) -> anyhow::Result<()> {
+    let levels: Vec<_> = res
+        .band_levels
+        .iter()
+        .filter(|l| l.contacts > 0.0)
+        .collect();
+    let (p0, p1) = span(levels.iter().map(|l| l.pressure), (0.0, 1.0));
+    let (y0, y1) = span(
+        levels.iter().flat_map(|l| {
+            [
+                l.f_prime_compressive,
+                l.f_prime_tensile,
+                l.f_prime_neutral,
+                0.0,
+            ]
+            .map(|v| v * 1e3)
+        }),
+        (-1.0, 1.0),
+    );
+    let mut chart = ChartBuilder::on(root)
+        .caption("force anisotropy along the strain-rate axes", (FONT, 22))
+        .margin(15)
+        .x_label_area_size(45)
+        .y_label_area_size(60)
+        .build_cartesian_2d(p0..p1, y0..y1)
+        .map_err(plot_err)?;
+    chart
+        .configure_mesh()
+        .x_desc("p [Pa]")
+        .y_desc("f' = ⟨f_i⟩ − ⟨f⟩ [mN]")
+        .label_style((FONT, 15))
+        .draw()
+        .map_err(plot_err)?;
+    type Pick = fn(&crate::measure::analysis::PressureLevel) -> f64;
+    let series: [(&str, Pick); 3] = [
+        ("compressive", |l| l.f_prime_compressive),
+        ("tensile", |l| l.f_prime_tensile),
+        ("neutral", |l| l.f_prime_neutral),
+    ];
+    for (c, (name, pick)) in series.iter().enumerate() {
+        let color = PALETTE[c];
+        let pts: Vec<(f64, f64)> = levels.iter().map(|l| (l.pressure, pick(l) * 1e3)).collect();
+        chart
+            .draw_series(LineSeries::new(pts.clone(), color.stroke_width(2)))
+            .map_err(plot_err)?
+            .label(*name)
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color));
+        chart
+            .draw_series(pts.iter().map(|pt| Circle::new(*pt, 3, color.filled())))
+            .map_err(plot_err)?;
+    }
+    legend!(chart)
+}
+
+/// One setting of the speed-accuracy plot.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TradePoint {
+    /// Setting name, written next to its first marker.
+    pub label: String,
+    /// Cost (e.g. particle-steps).
+    pub cost: f64,
+    /// (quantity, relative error) pairs.
+    pub errors: Vec<(String, f64)>,
+}
+
+/// Log-log scatter of relative error against cost for the speed-accuracy table: one series
+/// per quantity, points labelled by setting.
+pub fn write_trade_plot(
+    path: &Path,
+    title: &str,
+    cost_label: &str,
+    rows: &[TradePoint],
+) -> anyhow::Result<()> {
+    register_font();
+    if let Some(dir) = path.parent() {
+        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    }
+    let mut quantities: Vec<String> = Vec::new();
+    for row in rows {
+        for (q, _) in &row.errors {
+            if !quantities.contains(q) {
+                quantities.push(q.clone());
+            }
+        }
+    }
+    let floor = 1e-4;
+    let costs = rows.iter().map(|r| r.cost).filter(|c| *c > 0.0);
+    let (c0, c1) = costs.fold((f64::INFINITY, 0.0f64), |(a, b), c| (a.min(c), b.max(c)));
+    let (c0, c1) = if c0.is_finite() {
+        (c0 / 1.5, c1 * 1.5)
+    } else {
+        (1.0, 10.0)
+    };
+    let e1 = rows
+        .iter()
+        .flat_map(|r| r.errors.iter().map(|(_, e)| *e))
+        .filter(|e| e.is_finite())
+        .fold(0.01f64, f64::max)
+        * 2.0;
+    let png = render(|root| {
+        let mut chart = ChartBuilder::on(root)
+            .caption(title, (FONT, 22))
+            .margin(15)
+            .x_label_area_size(45)
+            .y_label_area_size(70)
+            .build_cartesian_2d((c0..c1).log_scale(), (floor..e1).log_scale())
+            .map_err(plot_err)?;
+        chart
+            .configure_mesh()
+            .x_desc(cost_label)
+            .y_desc("relative error against the reference")
+            .label_style((FONT, 15))
+            .draw()
+            .map_err(plot_err)?;
+        for (c, q) in quantities.iter().enumerate() {
+            let color = PALETTE[c % PALETTE.len()];
+            let pts: Vec<(f64, f64, String)> = rows
+                .iter()
+                .filter_map(|row| {
+                    row.errors
+                        .iter()
+                        .find(|(k, _)| k == q)
+                        .filter(|(_, e)| e.is_finite())
+                        .map(|(_, e)| (row.cost, e.max(floor), row.label.clone()))
+                })
+                .collect();
+            chart
+                .draw_series(pts.iter().map(|(x, y, _)| {
+                    TriangleMarker::new((*x, *y), 5 + (c as i32 % 2) * 2, color.filled())
+                }))
+                .map_err(plot_err)?
+                .label(q.as_str())
+                .legend(move |(x, y)| TriangleMarker::new((x + 10, y), 5, color.filled()));
+            if c == 0 {
+                chart
+                    .draw_series(pts.iter().map(|(x, y, name)| {
+                        Text::new(name.clone(), (*x, *y * 1.25), (FONT, 13).into_font())
+                    }))
+                    .map_err(plot_err)?;
+            }
+        }
+        legend!(chart)
+    })?;
+    std::fs::write(path, png).with_context(|| format!("writing {}", path.display()))
+}

@@ -1,0 +1,408 @@
+//! The speed-accuracy trade: runs a ladder of settings (a preset plus overrides) for one
+//! kc, each as its own `shearband run` process (so that its wall time and peak memory are
+//! its own), and tabulates cost against the error of the paper's observables relative to
+//! the most accurate setting and to the paper's Table I.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use anyhow::{Context, bail};
+use serde::{Deserialize, Serialize};
+
+use crate::figures::TradePoint;
+use crate::measure::analysis::Results;
+use crate::params::Params;
+
+/// One rung of the ladder: a preset and `section.key=value` overrides, written
+/// `PRESET[:key=value[:key=value...]]`, e.g. `teaching:time.dt_fraction=100`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Setting {
+    pub spec: String,
+    pub preset: String,
+    pub overrides: Vec<String>,
+}
+
+impl Setting {
+    pub fn parse(spec: &str) -> anyhow::Result<Self> {
+        let mut parts = spec.split(':').map(str::trim);
+        let preset = parts.next().unwrap_or_default().to_string();
+        if preset.is_empty() {
+            bail!("setting {spec:?}: expected PRESET[:section.key=value...]");
+        }
+        let overrides: Vec<String> = parts.map(str::to_string).collect();
+        if let Some(bad) = overrides.iter().find(|o| !o.contains('=')) {
+            bail!("setting {spec:?}: override {bad:?} is not section.key=value");
+        }
+        Ok(Self {
+            spec: spec.to_string(),
+            preset,
+            overrides,
+        })
+    }
+
+    /// A file-name-safe label: `teaching:time.dt_fraction=100` → `teaching_dt_fraction-100`.
+    pub fn slug(&self) -> String {
+        let mut s = self.preset.rsplit('/').next().unwrap_or("").to_string();
+        s = s.trim_end_matches(".toml").to_string();
+        for o in &self.overrides {
+            let (k, v) = o.split_once('=').unwrap_or((o, ""));
+            let k = k.rsplit('.').next().unwrap_or(k);
+            s += &format!("_{k}-{v}");
+        }
+        s.chars()
+            .map(|c| {
+                if c.is_ascii_alphanumeric() || c == '-' || c == '_' || c == '.' {
+                    c
+                } else {
+                    '_'
+                }
+            })
+            .collect()
+    }
+
+    /// The parameters this setting runs with (validated), for a given kc.
+    pub fn params(&self, kc: f64) -> anyhow::Result<Params> {
+        let mut p = Params::load_with(&self.preset, &self.overrides)?;
+        p.material.kc = kc;
+        p.validate()?;
+        Ok(p)
+    }
+}
+
+/// What `shearband run` writes to `run.json` beside its results: the cost of the run.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct RunCost {
+    pub preset: String,
+    pub kc: f64,
+    pub particles: usize,
+    pub steps: u64,
+    pub particle_steps: u64,
+    pub simulated_time: f64,
+    pub wall_seconds: f64,
+    pub threads: usize,
+    /// Peak resident memory of the process [bytes] (Linux VmHWM), if known.
+    pub peak_memory_bytes: Option<u64>,
+}
+
+/// Peak resident set size of this process [bytes], from /proc/self/status (Linux only).
+pub fn peak_memory_bytes() -> Option<u64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kb: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kb * 1024)
+}
+
+/// One measured rung.
+#[derive(Clone, Debug)]
+pub struct Measured {
+    pub setting: Setting,
+    pub cost: RunCost,
+    pub results: Results,
+}
+
+/// Runs one setting with the `shearband` executable `exe` for `duration` simulated
+/// seconds, results under `dir/<slug>/`; returns its cost and results.
+pub fn run_setting(
+    exe: &Path,
+    setting: &Setting,
+    kc: f64,
+    duration: f64,
+    dir: &Path,
+) -> anyhow::Result<Measured> {
+    let results_dir = dir.join(setting.slug());
+    let mut cmd = Command::new(exe);
+    cmd.arg("run")
+        .arg("--preset")
+        .arg(&setting.preset)
+        .arg("--kc")
+        .arg(kc.to_string())
+        .arg("--duration")
+        .arg(duration.to_string())
+        .arg("--no-record")
+        .arg("--results")
+        .arg(&results_dir)
+        .arg("--set")
+        .arg(format!("name=trade-{}", setting.slug()));
+    for o in &setting.overrides {
+        cmd.arg("--set").arg(o);
+    }
+    let status = cmd
+        .status()
+        .with_context(|| format!("starting {}", exe.display()))?;
+    if !status.success() {
+        bail!("setting {} failed ({status})", setting.spec);
+    }
+    load_measured(setting, &results_dir)
+}
+
+/// Reads back a finished setting's `run.json` and `results.json`.
+pub fn load_measured(setting: &Setting, results_dir: &Path) -> anyhow::Result<Measured> {
+    let read = |name: &str| -> anyhow::Result<String> {
+        let p = results_dir.join(name);
+        std::fs::read_to_string(&p).with_context(|| format!("reading {}", p.display()))
+    };
+    Ok(Measured {
+        setting: setting.clone(),
+        cost: serde_json::from_str(&read("run.json")?).context("run.json")?,
+        results: serde_json::from_str(&read("results.json")?).context("results.json")?,
+    })
+}
+
+/// The observables compared, with how each error is formed.
+pub const OBSERVABLES: [&str; 6] = ["Rs-Rc top", "W top", "Bo", "<f> bottom", "alpha", "f0"];
+
+/// Values of [`OBSERVABLES`] of one run (SI; None where a fit failed).
+pub fn observables(r: &Results) -> [Option<f64>; 6] {
+    [
+        r.rs_minus_rc_top,
+        r.top.map(|t| t.width),
+        Some(r.bond_number),
+        Some(r.mean_force_bottom),
+        r.band_pdfs.alpha.map(|a| a.0),
+        r.band_pdfs.f0.map(|f| f.0),
+    ]
+}
+
+/// Errors of `run` against `reference`, one per observable: relative |Δx|/|x_ref|, except
+/// for Rs − Rc, whose reference can be near zero: its error is |Δ(Rs − Rc)| in units of
+/// the reference's band width W. None where either value is missing (or x_ref = 0).
+pub fn errors(run: &Results, reference: &Results) -> [Option<f64>; 6] {
+    let a = observables(run);
+    let b = observables(reference);
+    let width = reference.top.map(|t| t.width);
+    let mut out = [None; 6];
+    for k in 0..6 {
+        out[k] = match (a[k], b[k]) {
+            (Some(x), Some(y)) if k == 0 => width.filter(|w| *w > 0.0).map(|w| (x - y).abs() / w),
+            (Some(x), Some(y)) if y != 0.0 => Some((x - y).abs() / y.abs()),
+            _ => None,
+        };
+    }
+    out
+}
+
+/// A row of the paper's Table I.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PaperRow {
+    pub bond_number: f64,
+    pub beta: Option<f64>,
+    /// W_top of eq. (7) [m].
+    pub w_top: Option<f64>,
+    pub gamma: Option<f64>,
+}
+
+/// The paper's Table I row for a kc (N/m); kc = 200 (Bo = 4.86) has only Bo.
+pub fn table_one(kc: f64) -> Option<PaperRow> {
+    const ROWS: [(f64, f64, f64, f64, f64); 8] = [
+        (0.0, 0.0, 2.52, 0.0117, 0.507),
+        (5.0, 0.17, 2.52, 0.0118, 0.523),
+        (10.0, 0.33, 2.512, 0.0118, 0.555),
+        (25.0, 0.81, 2.494, 0.0119, 0.583),
+        (33.0, 1.05, 2.510, 0.0120, 0.582),
+        (50.0, 1.50, 2.453, 0.0126, 0.613),
+        (75.0, 2.22, 2.367, 0.0138, 0.667),
+        (100.0, 2.85, 2.259, 0.0160, 0.713),
+    ];
+    if (kc - 200.0).abs() < 1e-9 {
+        return Some(PaperRow {
+            bond_number: 4.86,
+            beta: None,
+            w_top: None,
+            gamma: None,
+        });
+    }
+    ROWS.iter()
+        .find(|r| (r.0 - kc).abs() < 1e-9)
+        .map(|r| PaperRow {
+            bond_number: r.1,
+            beta: Some(r.2),
+            w_top: Some(r.3),
+            gamma: Some(r.4),
+        })
+}
+
+/// Index of the most accurate setting: the one named `reference`, else the costliest in
+/// particle-steps per simulated second (finest time step, smallest particles).
+pub fn reference_index(rows: &[Measured], reference: Option<&str>) -> anyhow::Result<usize> {
+    if let Some(name) = reference {
+        return rows
+            .iter()
+            .position(|m| m.setting.spec == name)
+            .with_context(|| format!("--reference {name:?} is not among the settings run"));
+    }
+    let rate = |m: &Measured| m.cost.particle_steps as f64 / m.cost.simulated_time.max(1e-12);
+    rows.iter()
+        .enumerate()
+        .max_by(|a, b| rate(a.1).total_cmp(&rate(b.1)))
+        .map(|(i, _)| i)
+        .context("no setting was run")
+}
+
+fn cell(v: Option<f64>, scale: f64, digits: usize) -> String {
+    v.map_or("n/a".into(), |v| format!("{:.*}", digits, v * scale))
+}
+
+fn pct(e: Option<f64>) -> String {
+    e.map_or("n/a".into(), |e| format!("{:.1} %", 100.0 * e))
+}
+
+/// The trade table in Markdown: cost columns, the observables with their error against
+/// the reference, and the paper's Table I values for the kc.
+pub fn markdown(rows: &[Measured], reference: usize, kc: f64, command: &str) -> String {
+    let r = &rows[reference];
+    let mut s = format!(
+        "### kc = {kc} N/m\n\nCommand: `{command}`\n\nReference (most accurate run): `{}`. \
+         Errors are relative to it; for Rs − Rc the error is |Δ(Rs − Rc)| in units of the \
+         reference's W at the top.\n\n",
+        r.setting.spec
+    );
+    s += "| setting | particles | particle-steps | wall [s] | peak memory [MB] | Rs − Rc top [mm] | W top [mm] | Bo | ⟨f⟩ bottom [mN] | α | f0 |\n";
+    s += "|---|---|---|---|---|---|---|---|---|---|---|\n";
+    for m in rows {
+        let v = observables(&m.results);
+        let e = errors(&m.results, &r.results);
+        let both = |k: usize, scale: f64, digits: usize| {
+            format!("{} ({})", cell(v[k], scale, digits), pct(e[k]))
+        };
+        s += &format!(
+            "| `{}` | {} | {:.2e} | {:.0} | {} | {} | {} | {} | {} | {} | {} |\n",
+            m.setting.spec,
+            m.cost.particles,
+            m.cost.particle_steps as f64,
+            m.cost.wall_seconds,
+            m.cost
+                .peak_memory_bytes
+                .map_or("n/a".into(), |b| format!("{:.0}", b as f64 / 1e6)),
+            both(0, 1e3, 2),
+            both(1, 1e3, 2),
+            both(2, 1.0, 3),
+            both(3, 1e3, 3),
+            both(4, 1.0, 2),
+            both(5, 1.0, 2),
+        );
+    }
+    if let Some(PaperRow {
+        bond_number: bo,
+        beta,
+        w_top,
+        gamma,
+    }) = table_one(kc)
+    {
+        s += &format!(
+            "\nPaper (Table I) for kc = {kc}: Bo = {bo}, β = {}, W_top (eq. 7) = {} mm, γ = {}. \
+             This tool's eq. (6)/(7) fits of the same runs:\n\n| setting | Bo | β | W_top (eq. 7) [mm] | γ |\n|---|---|---|---|---|\n",
+            cell(beta, 1.0, 3),
+            cell(w_top, 1e3, 1),
+            cell(gamma, 1.0, 3)
+        );
+        for m in rows {
+            let res = &m.results;
+            s += &format!(
+                "| `{}` | {:.2} ({}) | {} | {} | {} |\n",
+                m.setting.spec,
+                res.bond_number,
+                if bo > 0.0 {
+                    format!("{:+.0} %", 100.0 * (res.bond_number - bo) / bo)
+                } else {
+                    "n/a".into()
+                },
+                crate::measure::analysis::format_pm(res.beta, 1.0),
+                crate::measure::analysis::format_pm(res.ries_width_top, 1e3),
+                crate::measure::analysis::format_pm(res.ries_gamma, 1.0),
+            );
+        }
+    }
+    s
+}
+
+/// Points for [`crate::figures::write_trade_plot`]: cost = particle-steps, one error per
+/// observable (the reference itself is left out: its error is zero by definition).
+pub fn plot_rows(rows: &[Measured], reference: usize) -> Vec<TradePoint> {
+    let r = &rows[reference];
+    rows.iter()
+        .enumerate()
+        .filter(|(i, _)| *i != reference)
+        .map(|(_, m)| {
+            let e = errors(&m.results, &r.results);
+            TradePoint {
+                label: m.setting.slug(),
+                cost: m.cost.particle_steps as f64,
+                errors: OBSERVABLES
+                    .iter()
+                    .zip(e)
+                    .filter_map(|(q, e)| e.map(|e| (q.to_string(), e)))
+                    .collect(),
+            }
+        })
+        .collect()
+}
+
+/// Where a trade for `kc` keeps its runs: `dir/kc<kc>/`.
+pub fn runs_dir(dir: &Path, kc: f64) -> PathBuf {
+    dir.join(format!("kc{kc}"))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn settings_parse_and_slug() {
+        let s = Setting::parse("teaching:time.dt_fraction=100:drive.omega=0.02").unwrap();
+        assert_eq!(s.preset, "teaching");
+        assert_eq!(s.overrides, ["time.dt_fraction=100", "drive.omega=0.02"]);
+        assert_eq!(s.slug(), "teaching_dt_fraction-100_omega-0.02");
+        assert!(Setting::parse("teaching:dt").is_err());
+        assert!(Setting::parse("").is_err());
+    }
+
+    #[test]
+    fn errors_are_relative_and_the_position_is_in_band_widths() {
+        use crate::measure::analysis::BandAtHeight;
+        let band = |width| BandAtHeight {
+            z: 0.03,
+            a1: 0.5,
+            a2: 0.5,
+            rc: 0.08,
+            rc_error: 0.0,
+            width,
+            width_error: 0.0,
+        };
+        let reference = Results {
+            rs_minus_rc_top: Some(0.002),
+            top: Some(band(0.010)),
+            bond_number: 1.5,
+            mean_force_bottom: 2e-3,
+            ..Results::default()
+        };
+        let run = Results {
+            rs_minus_rc_top: Some(0.004),
+            top: Some(band(0.011)),
+            bond_number: 1.65,
+            mean_force_bottom: 1.8e-3,
+            ..Results::default()
+        };
+        let e = errors(&run, &reference);
+        let close = |v: Option<f64>, x: f64| (v.unwrap() - x).abs() < 1e-12;
+        assert!(close(e[0], 0.2), "{e:?}"); // 2 mm off in a 10 mm wide band
+        assert!(
+            close(e[1], 0.1) && close(e[2], 0.1) && close(e[3], 0.1),
+            "{e:?}"
+        );
+        assert_eq!((e[4], e[5]), (None, None)); // no tail fits
+        // Bo = 0 (kc = 0) has no relative error.
+        let zero = Results {
+            bond_number: 0.0,
+            ..reference.clone()
+        };
+        assert_eq!(errors(&zero, &zero)[2], None);
+    }
+
+    #[test]
+    fn table_one_has_the_papers_rows() {
+        assert_eq!(table_one(100.0).unwrap().bond_number, 2.85);
+        assert_eq!(table_one(100.0).unwrap().beta, Some(2.259));
+        assert_eq!(table_one(200.0).unwrap().bond_number, 4.86);
+        assert!(table_one(7.0).is_none());
+    }
+}
