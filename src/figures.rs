@@ -252,7 +252,8 @@ fn band_shape(root: &Area, res: &Results) -> anyhow::Result<()> {
         let curve = (0..=200).filter_map(|s| {
             let rc = (x0 + (x1 - x0) * s as f64 / 200.0) * 1e-3;
             let z = model.value(rc, &[beta]) / h;
-            (z.is_finite() && (0.0..=1.05).contains(&z)).then_some((rc * 1e3, z))
+            // z = H where eq. (6) has no real solution (its bracket clamped at 0): not drawn.
+            (z.is_finite() && (0.0..1.0).contains(&z)).then_some((rc * 1e3, z))
         });
         left.draw_series(LineSeries::new(curve, red.stroke_width(2)))
             .map_err(plot_err)?

@@ -11,7 +11,7 @@ use rayon::prelude::*;
 use crate::contact::{ContactForce, ContactKinematics, ContactLaw, ContactState};
 use crate::geometry::{Cell, Wall};
 use crate::integrator::half_kick;
-use crate::neighbor::{NeighborList, Pair};
+use crate::neighbor::{NeighborList, Pair, PairPassView};
 use crate::particles::{Kind, Particles};
 
 /// What one pair contributes, in the frame of particle i. Kept small (64 bytes): it is
@@ -225,14 +225,13 @@ pub fn compute_forces(
             ..
         } = particles;
         let (pos, vel, ang_vel, radius) = (&pos[..], &vel[..], &ang_vel[..], &radius[..]);
-        let NeighborList {
+        let PairPassView {
             pairs,
             states,
             d_eff,
             first_start,
             second_slot,
-            ..
-        } = neighbors;
+        } = neighbors.pair_pass_view();
         // Split the pair arrays at block boundaries, so that each block gets its own
         // mutable slices of history and records.
         let mut jobs = Vec::with_capacity(force.len().div_ceil(BLOCK));
@@ -251,8 +250,6 @@ pub fn compute_forces(
             ou = o_tail;
             jobs.push((lo, fc, tc, s_head, o_head));
         }
-        let (pairs, d_eff, first_start, second_slot) =
-            (&pairs[..], &d_eff[..], &first_start[..], &second_slot[..]);
         jobs.into_par_iter()
             .for_each(|(lo, fc, tc, s_block, o_block)| {
                 let base = first_start[lo] as usize;

@@ -54,8 +54,9 @@ pub struct NeighborList {
     pub first_start: Vec<u32>,
     /// Reaction slots: the reactions on particle p are `second_start[p]..second_start[p+1]`
     /// (its pairs as second partner, in pair order), and pair k writes slot
-    /// `second_slot[k]`, a permutation of the pairs.
-    pub second_slot: Vec<u32>,
+    /// `second_slot[k]`. Private: that it is a permutation of the pairs is what makes the
+    /// force pass's parallel writes sound, and only [`Self::build`] makes one.
+    second_slot: Vec<u32>,
     pub second_start: Vec<u32>,
     /// Positions at the last build; a rebuild is due once any particle moved skin/2.
     pub reference: Vec<DVec3>,
@@ -63,7 +64,24 @@ pub struct NeighborList {
     pub skin: f64,
 }
 
+/// The neighbour list as the pair pass sees it ([`NeighborList::pair_pass_view`]).
+pub struct PairPassView<'a> {
+    pub pairs: &'a [Pair],
+    pub states: &'a mut [ContactState],
+    pub d_eff: &'a [f64],
+    pub first_start: &'a [u32],
+    pub second_slot: &'a [u32],
+}
+
 impl NeighborList {
+    /// An empty list with a skin [m] (built by the first [`Self::build`]).
+    pub fn empty(skin: f64) -> Self {
+        Self {
+            skin,
+            ..Self::default()
+        }
+    }
+
     /// Builds the list for the current positions, carrying over the history of `old`.
     ///
     /// `shifts[p]` is the image shift by which particle p was wrapped since `old` was
@@ -108,6 +126,8 @@ impl NeighborList {
             second_slot[idx] = *slot;
             *slot += 1;
         }
+        // Each slot once: after the counting sort every fill pointer ends at the next start.
+        debug_assert!((0..n).all(|p| fill[p] == second_start[p + 1]));
         Self {
             pairs,
             states,
@@ -117,6 +137,23 @@ impl NeighborList {
             second_start,
             reference: particles.pos.clone(),
             skin,
+        }
+    }
+
+    /// The reaction slot of every pair, a permutation of `0..pairs.len()`.
+    pub fn second_slot(&self) -> &[u32] {
+        &self.second_slot
+    }
+
+    /// What the pair pass reads and writes, borrowed apart: pairs, their history
+    /// (mutable), effective diameters, `first_start` and the reaction slots.
+    pub fn pair_pass_view(&mut self) -> PairPassView<'_> {
+        PairPassView {
+            pairs: &self.pairs,
+            states: &mut self.states,
+            d_eff: &self.d_eff,
+            first_start: &self.first_start,
+            second_slot: &self.second_slot,
         }
     }
 

@@ -101,10 +101,7 @@ impl Simulation {
             cell,
             law,
             particles,
-            neighbors: NeighborList {
-                skin,
-                ..NeighborList::default()
-            },
+            neighbors: NeighborList::empty(skin),
             pair_forces: Vec::new(),
             reactions: Vec::new(),
             env,
@@ -182,7 +179,7 @@ impl Simulation {
             + bytes(&n.states[..])
             + bytes(&n.d_eff[..])
             + bytes(&n.first_start[..])
-            + bytes(&n.second_slot[..])
+            + bytes(n.second_slot())
             + bytes(&n.second_start[..])
             + bytes(&n.reference[..])
             + bytes(&self.pair_forces[..])

@@ -113,7 +113,8 @@ fn settled_bed_is_hydrostatic() {
 
 #[test]
 fn force_pdf_is_normalised_and_has_unit_mean() {
-    // Whatever the histogram unit, ∫P(f*)df* = 1 and ⟨f*⟩ = 1 up to the bin width.
+    // Whatever the histogram unit, ∫P(f*)df* = 1 (less the overflow) and ⟨f*⟩ = 1 up to
+    // the bin width.
     use shearband::measure::distributions::{BINS, Class, HIGH, LOW};
     let (_, sim) = bed();
     let mut avg = FieldAverage::new(grid(sim));
@@ -129,7 +130,10 @@ fn force_pdf_is_normalised_and_has_unit_mean() {
         .zip(&d.pdf)
         .map(|(f, p)| f * p * width)
         .sum();
-    assert!((norm - 1.0).abs() < 1e-9, "norm {norm}");
+    // The edge bins also collect the overflow and carry no density.
+    let overflow = (d.counts[0] + d.counts[BINS - 1]) / d.contacts;
+    assert_eq!((d.pdf[0], d.pdf[BINS - 1]), (0.0, 0.0));
+    assert!((norm - (1.0 - overflow)).abs() < 1e-9, "norm {norm}");
     assert!(
         (mean - 1.0).abs() < 0.5 * width,
         "mean f* {mean}, bin width {width}"

@@ -154,7 +154,19 @@ impl ForceHistograms {
         let f_star = (0..BINS)
             .map(|h| (LOW + (h as f64 + 0.5) * (HIGH - LOW) / BINS as f64) * self.f_ref / mean_all)
             .collect();
-        let pdf = counts.iter().map(|c| c / (n * width)).collect();
+        // The edge bins also hold everything beyond the range (overflow): not a density, so
+        // their PDF is 0 (their counts stay, for `most_attractive` and the totals).
+        let pdf = counts
+            .iter()
+            .enumerate()
+            .map(|(h, c)| {
+                if h == 0 || h == BINS - 1 {
+                    0.0
+                } else {
+                    c / (n * width)
+                }
+            })
+            .collect();
         let unit = (HIGH - LOW) / BINS as f64 * self.f_ref;
         let most_attractive = counts
             .iter()
