@@ -141,9 +141,17 @@ pub fn load_measured(setting: &Setting, results_dir: &Path) -> anyhow::Result<Me
         let p = results_dir.join(name);
         std::fs::read_to_string(&p).with_context(|| format!("reading {}", p.display()))
     };
+    let cost = serde_json::from_str(&read("run.json")?).context("run.json")?;
+    if !results_dir.join("results.json").is_file() {
+        bail!(
+            "setting {} ran but measured nothing (no snapshot in its averaging window: \
+             run it longer)",
+            setting.spec
+        );
+    }
     Ok(Measured {
         setting: setting.clone(),
-        cost: serde_json::from_str(&read("run.json")?).context("run.json")?,
+        cost,
         results: serde_json::from_str(&read("results.json")?).context("results.json")?,
     })
 }

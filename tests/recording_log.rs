@@ -578,3 +578,37 @@ fn recording_size_per_particle_and_force() {
     assert!(per_particle < 30.0, "{per_particle} B per particle");
     assert!(per_force < 50.0, "{per_force} B per force segment");
 }
+
+#[test]
+fn results_carry_tables_bars_and_the_figures() {
+    let (results, fields) = common::results::synthetic();
+    let (_, rrd) = record(
+        "results",
+        vec![
+            Message::Scene(Box::new(scene())),
+            Message::Results(Box::new((results.clone(), fields))),
+        ],
+    );
+    let summary = rrd.entity("results/summary").static_rows().next().unwrap();
+    let text = summary.text.as_ref().unwrap();
+    assert!(text.contains("β (eq. 6"), "{text}");
+    // One bar per height: (Rs − Rc)/⟨d⟩.
+    let bars = rrd.entity("results/band_position");
+    assert!(bars.static_rows().next().unwrap().has("BarChart:values"));
+    for name in [
+        "omega_profiles",
+        "band_position_width",
+        "force_pdfs",
+        "forces_vs_pressure",
+        "anisotropy",
+    ] {
+        let path = format!("results/figures/{name}");
+        assert!(rrd.has(&path), "missing {path}; have {:?}", rrd.paths());
+        let row = rrd.entity(&path).static_rows().next().unwrap();
+        assert!(
+            row.has("EncodedImage:blob") && row.has("EncodedImage:media_type"),
+            "{path}: {:?}",
+            row.components
+        );
+    }
+}

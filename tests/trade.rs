@@ -1,0 +1,62 @@
+//! `shearband trade` end to end on a tiny bed: one process per setting, each writing its
+//! cost; the table names the most accurate setting and the plot is written.
+
+use std::process::Command;
+
+mod common;
+use common::scene;
+
+#[test]
+fn trade_runs_each_setting_and_tabulates_cost_and_error() {
+    let dir = scene::scratch("trade");
+    let params = scene::tiny_params();
+    let preset = scene::write_preset(&params, &dir);
+    let p = preset.to_str().unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_shearband"))
+        .args(["trade", "--kc", "0", "--duration", "0.02", "--out", "runs"])
+        .args(["--report", "report", "--settings"])
+        .arg(format!("{p},{p}:time.dt_fraction=100"))
+        .current_dir(&dir)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    // Each setting ran for 0.02 s at its own time step: t_c/100 takes twice the steps.
+    let cost = |slug: &str| -> shearband::trade::RunCost {
+        let path = dir.join("runs/kc0").join(slug).join("run.json");
+        serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap()
+    };
+    let (coarse, fine) = (cost("tiny"), cost("tiny_dt_fraction-100"));
+    let dt = params.derived().dt;
+    assert_eq!(coarse.steps, (0.02 / dt).round() as u64);
+    assert_eq!(fine.steps, 2 * coarse.steps);
+    assert_eq!(
+        coarse.particle_steps,
+        coarse.steps * coarse.particles as u64
+    );
+    assert!(coarse.peak_memory_bytes.unwrap_or(1) > 0 && coarse.wall_seconds > 0.0);
+    // The finer step is the reference; both settings are tabulated.
+    let table = std::fs::read_to_string(dir.join("report/trade-kc0.md")).unwrap();
+    assert!(
+        table.contains(&format!(
+            "Reference (most accurate run): `{p}:time.dt_fraction=100`"
+        )),
+        "{table}"
+    );
+    assert_eq!(table.matches(&format!("| `{p}")).count(), 4, "{table}"); // both tables
+    let png = std::fs::read(dir.join("report/trade-kc0.png")).unwrap();
+    assert_eq!(&png[1..4], b"PNG");
+
+    // A setting with a bad override is refused before anything runs, naming the field.
+    let bad = Command::new(env!("CARGO_BIN_EXE_shearband"))
+        .args(["trade", "--kc", "0", "--dry-run", "--settings"])
+        .arg(format!("{p}:time.dt_fraction=2"))
+        .current_dir(&dir)
+        .output()
+        .unwrap();
+    assert_eq!(bad.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("time.dt_fraction"));
+}
