@@ -31,6 +31,23 @@ pub fn default_bed_path(params: &Params) -> PathBuf {
     PathBuf::from("recordings/beds").join(format!("{}-{:016x}.bed", params.name, bed_key(params)))
 }
 
+/// A cached bed with the same key saved under another preset name (e.g. `quick` shares
+/// `teaching`'s bed): the key covers every input of the bed, so it is the same bed.
+fn same_bed_under_another_name(params: &Params) -> Option<PathBuf> {
+    let own = default_bed_path(params);
+    if own.exists() {
+        return Some(own);
+    }
+    let suffix = format!("-{:016x}.bed", bed_key(params));
+    let mut found: Vec<PathBuf> = std::fs::read_dir(own.parent()?)
+        .ok()?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.to_string_lossy().ends_with(&suffix))
+        .collect();
+    found.sort();
+    found.into_iter().next()
+}
+
 /// Where a bed came from.
 pub enum BedOrigin {
     Loaded(PathBuf),
@@ -44,6 +61,7 @@ pub fn load_or_prepare(
 ) -> anyhow::Result<(Simulation, BedOrigin)> {
     let path = path
         .map(Path::to_path_buf)
+        .or_else(|| same_bed_under_another_name(params))
         .unwrap_or_else(|| default_bed_path(params));
     if path.exists() {
         let snap = Snapshot::load(&path)?;

@@ -38,6 +38,11 @@ fn trade_runs_each_setting_and_tabulates_cost_and_error() {
         coarse.steps * coarse.particles as u64
     );
     assert!(coarse.peak_memory_bytes.unwrap_or(1) > 0 && coarse.wall_seconds > 0.0);
+    // The time step does not change the bed: the second setting found the first's.
+    let beds = std::fs::read_dir(dir.join("recordings/beds"))
+        .unwrap()
+        .count();
+    assert_eq!(beds, 1, "one settled bed for both settings");
     // The finer step is the reference; both settings are tabulated.
     let table = std::fs::read_to_string(dir.join("report/trade-kc0.md")).unwrap();
     assert!(
