@@ -152,6 +152,10 @@ enum Command {
         /// `--set cell.opening_angle_deg=120` for a larger bed.
         #[arg(long = "set", value_name = "KEY=VALUE")]
         set: Vec<String>,
+        /// Time this state (a bed, final state or checkpoint, e.g. after a long shear)
+        /// instead of the preset's settled bed.
+        #[arg(long)]
+        bed: Option<PathBuf>,
     },
     /// Recompute the results (fields, band fits, Bond number) from saved states.
     Analyze {
@@ -319,11 +323,12 @@ fn dispatch(command: Command) -> anyhow::Result<()> {
             steps,
             threads,
             set,
+            bed,
         } => {
             let mut params = Params::load_with(&preset, &set)?;
             params.material.kc = kc;
             params.validate()?;
-            let (bed, _) = load_or_prepare(&params, None)?;
+            let (bed, _) = load_or_prepare(&params, bed.as_deref())?;
             println!(
                 "bench: preset {}, {} particles, kc = {kc} N/m, dt = {:.3e} s, {steps} steps",
                 params.name,
