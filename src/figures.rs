@@ -594,3 +594,100 @@ pub fn write_trade_plot(
     })?;
     std::fs::write(path, png).with_context(|| format!("writing {}", path.display()))
 }
+
+/// One kc of a sweep, for [`write_sweep_plot`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SweepPoint {
+    /// Table I's Bo for this kc, if the paper has the kc.
+    pub paper_bond_number: Option<f64>,
+    /// Measured global Bo (eq. 4).
+    pub bond_number: f64,
+    /// (Rs − Rc)/⟨d⟩ at the top.
+    pub position: Option<f64>,
+    /// W/⟨d⟩ at the top, with its error.
+    pub width: Option<(f64, f64)>,
+}
+
+/// Fig. 6 of a sweep: (a) (Rs − Rc)/⟨d⟩ and W/⟨d⟩ at the top against the measured Bo;
+/// (b) measured Bo against Table I's, with the line of equality.
+pub fn write_sweep_plot(path: &Path, title: &str, points: &[SweepPoint]) -> anyhow::Result<()> {
+    register_font();
+    let png = render(|root| {
+        let panels = root.split_evenly((1, 2));
+        let bo_max = points
+            .iter()
+            .map(|p| p.bond_number.max(p.paper_bond_number.unwrap_or(0.0)))
+            .fold(1.0, f64::max)
+            * 1.1;
+        let (_, y1) = span(
+            points
+                .iter()
+                .flat_map(|p| [p.position, p.width.map(|w| w.0 + w.1)])
+                .flatten(),
+            (0.0, 1.0),
+        );
+        let mut left = ChartBuilder::on(&panels[0])
+            .caption(format!("{title}: band at the top (Fig. 6)"), (FONT, 18))
+            .margin(12)
+            .x_label_area_size(45)
+            .y_label_area_size(50)
+            .build_cartesian_2d(-0.1f64..bo_max, 0f64..y1.max(1.0))
+            .map_err(plot_err)?;
+        left.configure_mesh()
+            .x_desc("Bo (measured)")
+            .y_desc("in mean diameters")
+            .label_style((FONT, 14))
+            .draw()
+            .map_err(plot_err)?;
+        let (blue, red) = (PALETTE[0], PALETTE[1]);
+        left.draw_series(points.iter().filter_map(|p| {
+            p.width.map(|(w, e)| {
+                ErrorBar::new_vertical(p.bond_number, w - e, w, w + e, blue.filled(), 6)
+            })
+        }))
+        .map_err(plot_err)?
+        .label("W/⟨d⟩")
+        .legend(move |(x, y)| Circle::new((x + 10, y), 3, blue.filled()));
+        left.draw_series(points.iter().filter_map(|p| {
+            p.position
+                .map(|x| TriangleMarker::new((p.bond_number, x), 5, red.filled()))
+        }))
+        .map_err(plot_err)?
+        .label("(Rs − Rc)/⟨d⟩")
+        .legend(move |(x, y)| TriangleMarker::new((x + 10, y), 5, red.filled()));
+        legend!(left)?;
+
+        let mut right = ChartBuilder::on(&panels[1])
+            .caption("Bond number against Table I", (FONT, 18))
+            .margin(12)
+            .x_label_area_size(45)
+            .y_label_area_size(50)
+            .build_cartesian_2d(-0.1f64..bo_max, -0.1f64..bo_max)
+            .map_err(plot_err)?;
+        right
+            .configure_mesh()
+            .x_desc("Bo (Table I)")
+            .y_desc("Bo (measured, eq. 4)")
+            .label_style((FONT, 14))
+            .draw()
+            .map_err(plot_err)?;
+        right
+            .draw_series(LineSeries::new(
+                [(0.0, 0.0), (bo_max, bo_max)],
+                BLACK.stroke_width(1),
+            ))
+            .map_err(plot_err)?
+            .label("equal")
+            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK));
+        right
+            .draw_series(points.iter().filter_map(|p| {
+                p.paper_bond_number
+                    .map(|b| Circle::new((b, p.bond_number), 4, blue.filled()))
+            }))
+            .map_err(plot_err)?
+            .label("this tool")
+            .legend(move |(x, y)| Circle::new((x + 10, y), 3, blue.filled()));
+        legend!(right)
+    })?;
+    std::fs::write(path, png).with_context(|| format!("writing {}", path.display()))
+}

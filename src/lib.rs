@@ -21,4 +21,5 @@ pub mod recording;
 pub mod session;
 pub mod simulation;
 pub mod snapshot;
+pub mod sweep;
 pub mod trade;

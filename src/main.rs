@@ -206,6 +206,35 @@ enum Command {
         #[arg(long)]
         dry_run: bool,
     },
+    /// A kc sweep: run one preset for several kc, each in its own process, and write a
+    /// table against the paper's Table I and the Fig. 6 plot.
+    Sweep {
+        /// Preset name or path.
+        #[arg(long, default_value = "quick")]
+        preset: String,
+        /// kc values [N/m, paper units], comma separated (default: the paper's nine).
+        #[arg(
+            long,
+            value_delimiter = ',',
+            default_value = "0,5,10,25,33,50,75,100,200"
+        )]
+        kc: Vec<f64>,
+        /// Override a preset value, `section.key=value` (repeatable).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+        /// Sheared simulated time per kc [s] (default: the preset's).
+        #[arg(long)]
+        duration: Option<f64>,
+        /// Folder of the runs (one results folder per kc).
+        #[arg(long, default_value = "recordings/sweep")]
+        out: PathBuf,
+        /// Folder of the table and the plot (default: the runs folder).
+        #[arg(long)]
+        report: Option<PathBuf>,
+        /// Re-use finished runs found in the runs folder.
+        #[arg(long)]
+        reuse: bool,
+    },
     /// Validate a preset and print what it derives.
     Check {
         #[arg(default_value = "teaching")]
@@ -367,6 +396,15 @@ fn dispatch(command: Command) -> anyhow::Result<()> {
             out,
             fit_range,
         } => analyze_states(&states, &out, fit_range),
+        Command::Sweep {
+            preset,
+            kc,
+            set,
+            duration,
+            out,
+            report,
+            reuse,
+        } => sweep(&preset, &kc, &set, duration, &out, report, reuse),
         Command::Trade {
             kc,
             settings,
@@ -695,6 +733,60 @@ fn write_results(
         ),
         Err(e) => eprintln!("warning: figures not drawn: {e:#}"),
     }
+    Ok(())
+}
+
+/// `shearband sweep`: one setting, several kc; the table against Table I and Fig. 6.
+fn sweep(
+    preset: &str,
+    kcs: &[f64],
+    set: &[String],
+    duration: Option<f64>,
+    out: &std::path::Path,
+    report: Option<PathBuf>,
+    reuse: bool,
+) -> anyhow::Result<()> {
+    use shearband::trade::{Setting, load_measured, run_setting};
+    let spec = std::iter::once(preset.to_string())
+        .chain(set.iter().cloned())
+        .collect::<Vec<_>>()
+        .join(":");
+    let setting = Setting::parse(&spec)?;
+    // Validate every kc before the first run starts.
+    let mut plan = Vec::new();
+    for &kc in kcs {
+        let p = setting.params(kc)?;
+        plan.push((kc, duration.unwrap_or(p.drive.duration)));
+    }
+    let exe = std::env::current_exe().context("locating the shearband executable")?;
+    let mut rows = Vec::new();
+    for (kc, duration) in plan {
+        let runs = shearband::trade::runs_dir(out, kc);
+        let dir = runs.join(setting.slug());
+        let measured = if reuse && dir.join("run.json").is_file() {
+            load_measured(&setting, &dir)?
+        } else {
+            eprintln!("running {spec} at kc = {kc} N/m for {duration:.2} s of shear");
+            run_setting(&exe, &setting, kc, duration, &runs)?
+        };
+        rows.push((kc, measured));
+    }
+    let command = std::env::args()
+        .skip(1)
+        .fold(String::from("shearband"), |acc, x| acc + " " + &x);
+    let table = shearband::sweep::markdown(&rows, &command);
+    let report = report.unwrap_or_else(|| out.to_path_buf());
+    std::fs::create_dir_all(&report)?;
+    let stem = format!("sweep-{}", setting.slug());
+    std::fs::write(report.join(format!("{stem}.md")), &table)?;
+    let png = report.join(format!("{stem}.png"));
+    shearband::figures::write_sweep_plot(&png, &spec, &shearband::sweep::plot_points(&rows))?;
+    println!("{table}");
+    println!(
+        "table: {}, plot: {}",
+        report.join(format!("{stem}.md")).display(),
+        png.display()
+    );
     Ok(())
 }
 

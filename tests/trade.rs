@@ -65,3 +65,51 @@ fn trade_runs_each_setting_and_tabulates_cost_and_error() {
     assert_eq!(bad.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&bad.stderr).contains("time.dt_fraction"));
 }
+
+#[test]
+fn sweep_tabulates_each_kc_against_table_one() {
+    let dir = scene::scratch("sweep");
+    let preset = scene::write_preset(&scene::tiny_params(), &dir);
+    let out = Command::new(env!("CARGO_BIN_EXE_shearband"))
+        .args([
+            "sweep",
+            "--kc",
+            "0,100",
+            "--duration",
+            "0.02",
+            "--out",
+            "runs",
+        ])
+        .args(["--preset", preset.to_str().unwrap()])
+        .current_dir(&dir)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let table = std::fs::read_to_string(dir.join("runs/sweep-tiny.md")).unwrap();
+    let rows: Vec<&str> = table
+        .lines()
+        .filter(|l| l.starts_with("| 0 |") || l.starts_with("| 100 |"))
+        .collect();
+    assert_eq!(rows.len(), 2, "{table}");
+    // Table I's Bo and β for kc = 100 stand next to the measured values.
+    assert!(
+        rows[1].starts_with("| 100 | 2.85 |") && rows[1].contains("| 2.259 |"),
+        "{}",
+        rows[1]
+    );
+    // Each kc's measured Bo is the one its results file holds.
+    for (kc, row) in [(0, rows[0]), (100, rows[1])] {
+        let path = dir.join(format!("runs/kc{kc}/tiny/results.json"));
+        let r: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+        let bo = r["bond_number"].as_f64().unwrap();
+        let cell = row.split('|').nth(3).unwrap().trim();
+        assert_eq!(cell, format!("{bo:.2}"), "{row}");
+    }
+    let png = std::fs::read(dir.join("runs/sweep-tiny.png")).unwrap();
+    assert_eq!(&png[1..4], b"PNG");
+}
