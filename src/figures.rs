@@ -619,11 +619,12 @@ pub fn write_sweep_plot(path: &Path, title: &str, points: &[SweepPoint]) -> anyh
             .map(|p| p.bond_number.max(p.paper_bond_number.unwrap_or(0.0)))
             .fold(1.0, f64::max)
             * 1.1;
-        let (_, y1) = span(
+        let (y0, y1) = span(
             points
                 .iter()
                 .flat_map(|p| [p.position, p.width.map(|w| w.0 + w.1)])
-                .flatten(),
+                .flatten()
+                .chain([0.0]),
             (0.0, 1.0),
         );
         let mut left = ChartBuilder::on(&panels[0])
@@ -631,7 +632,7 @@ pub fn write_sweep_plot(path: &Path, title: &str, points: &[SweepPoint]) -> anyh
             .margin(12)
             .x_label_area_size(45)
             .y_label_area_size(50)
-            .build_cartesian_2d(-0.1f64..bo_max, 0f64..y1.max(1.0))
+            .build_cartesian_2d(-0.1f64..bo_max, y0..y1.max(1.0))
             .map_err(plot_err)?;
         left.configure_mesh()
             .x_desc("Bo (measured)")

@@ -780,7 +780,11 @@ fn sweep(
     let stem = format!("sweep-{}", setting.slug());
     std::fs::write(report.join(format!("{stem}.md")), &table)?;
     let png = report.join(format!("{stem}.png"));
-    shearband::figures::write_sweep_plot(&png, &spec, &shearband::sweep::plot_points(&rows))?;
+    shearband::figures::write_sweep_plot(
+        &png,
+        &setting.slug(),
+        &shearband::sweep::plot_points(&rows),
+    )?;
     println!("{table}");
     println!(
         "table: {}, plot: {}",
