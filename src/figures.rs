@@ -14,7 +14,7 @@ use anyhow::{Context, anyhow};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use crate::measure::analysis::Results;
+use crate::measure::analysis::{PressureLevel, Results};
 use crate::measure::distributions::Distribution;
 use crate::measure::fields::BinFields;
 use crate::measure::fit::{ErfProfile, Model, RiesWidth, StretchedExpTail, UngerPosition};
@@ -392,84 +392,66 @@ fn force_pdfs(root: &Area, res: &Results) -> anyhow::Result<()> {
     legend!(chart)
 }
 
+/// A per-level quantity of the band [N], drawn in mN against p.
+type Pick = fn(&PressureLevel) -> f64;
+
 /// Figs. 10-12: ⟨f⟩, ⟨f_pos⟩, ⟨f_neg⟩ inside the band against p, with eq. (8).
 fn forces_vs_pressure(root: &Area, res: &Results) -> anyhow::Result<()> {
-    let levels: Vec<_> = res
-        .band_levels
-        .iter()
-        .filter(|l| l.contacts > 0.0)
-        .collect();
-    let (p0, p1) = span(levels.iter().map(|l| l.pressure), (0.0, 1.0));
-    let (f0, f1) = span(
-        levels.iter().flat_map(|l| {
-            [
-                l.mean_force,
-                l.eq8_mean_force,
-                l.mean_positive_force,
-                l.mean_negative_force,
-            ]
-            .map(|v| v * 1e3)
-        }),
-        (0.0, 1.0),
-    );
-    let mut chart = ChartBuilder::on(root)
-        .caption("contact forces in the band against pressure", (FONT, 22))
-        .margin(15)
-        .x_label_area_size(45)
-        .y_label_area_size(60)
-        .build_cartesian_2d(p0..p1, f0..f1)
-        .map_err(plot_err)?;
-    chart
-        .configure_mesh()
-        .x_desc("p [Pa]")
-        .y_desc("force [mN]")
-        .label_style((FONT, 15))
-        .draw()
-        .map_err(plot_err)?;
-    type Pick = fn(&crate::measure::analysis::PressureLevel) -> f64;
     let series: [(&str, Pick); 4] = [
         ("⟨f⟩", |l| l.mean_force),
         ("eq. (8): 4π⟨a²⟩p/(φC)", |l| l.eq8_mean_force),
         ("⟨f_pos⟩", |l| l.mean_positive_force),
         ("⟨f_neg⟩", |l| l.mean_negative_force),
     ];
-    for (c, (name, pick)) in series.iter().enumerate() {
-        let color = PALETTE[c];
-        let pts: Vec<(f64, f64)> = levels.iter().map(|l| (l.pressure, pick(l) * 1e3)).collect();
-        chart
-            .draw_series(LineSeries::new(pts.clone(), color.stroke_width(2)))
-            .map_err(plot_err)?
-            .label(*name)
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color));
-        chart
-            .draw_series(pts.iter().map(|pt| Circle::new(*pt, 3, color.filled())))
-            .map_err(plot_err)?;
-    }
-    legend!(chart)
+    against_pressure(
+        root,
+        res,
+        "contact forces in the band against pressure",
+        "force [mN]",
+        &series,
+    )
 }
 
 /// Fig. 18: f' = ⟨f_i⟩ − ⟨f⟩ along the compressive, tensile and neutral axes against p.
 fn anisotropy(root: &Area, res: &Results) -> anyhow::Result<()> {
-    let levels: Vec<_> = res
+    let series: [(&str, Pick); 3] = [
+        ("compressive", |l| l.f_prime_compressive),
+        ("tensile", |l| l.f_prime_tensile),
+        ("neutral", |l| l.f_prime_neutral),
+    ];
+    against_pressure(
+        root,
+        res,
+        "force anisotropy along the strain-rate axes",
+        "f' = ⟨f_i⟩ − ⟨f⟩ [mN]",
+        &series,
+    )
+}
+
+/// Lines of per-level quantities of the band (levels with contacts) against their
+/// pressure; the y range always includes 0.
+fn against_pressure(
+    root: &Area,
+    res: &Results,
+    caption: &str,
+    y_desc: &str,
+    series: &[(&str, Pick)],
+) -> anyhow::Result<()> {
+    let levels: Vec<&PressureLevel> = res
         .band_levels
         .iter()
         .filter(|l| l.contacts > 0.0)
         .collect();
     let (p0, p1) = span(levels.iter().map(|l| l.pressure), (0.0, 1.0));
     let (y0, y1) = span(
-        levels.iter().flat_map(|l| {
-            [
-                l.f_prime_compressive,
-                l.f_prime_tensile,
-                l.f_prime_neutral,
-                0.0,
-            ]
-            .map(|v| v * 1e3)
-        }),
+        levels
+            .iter()
+            .flat_map(|l| series.iter().map(move |(_, pick)| pick(l) * 1e3))
+            .chain([0.0]),
         (-1.0, 1.0),
     );
     let mut chart = ChartBuilder::on(root)
-        .caption("force anisotropy along the strain-rate axes", (FONT, 22))
+        .caption(caption, (FONT, 22))
         .margin(15)
         .x_label_area_size(45)
         .y_label_area_size(60)
@@ -478,18 +460,12 @@ fn anisotropy(root: &Area, res: &Results) -> anyhow::Result<()> {
     chart
         .configure_mesh()
         .x_desc("p [Pa]")
-        .y_desc("f' = ⟨f_i⟩ − ⟨f⟩ [mN]")
+        .y_desc(y_desc)
         .label_style((FONT, 15))
         .draw()
         .map_err(plot_err)?;
-    type Pick = fn(&crate::measure::analysis::PressureLevel) -> f64;
-    let series: [(&str, Pick); 3] = [
-        ("compressive", |l| l.f_prime_compressive),
-        ("tensile", |l| l.f_prime_tensile),
-        ("neutral", |l| l.f_prime_neutral),
-    ];
     for (c, (name, pick)) in series.iter().enumerate() {
-        let color = PALETTE[c];
+        let color = PALETTE[c % PALETTE.len()];
         let pts: Vec<(f64, f64)> = levels.iter().map(|l| (l.pressure, pick(l) * 1e3)).collect();
         chart
             .draw_series(LineSeries::new(pts.clone(), color.stroke_width(2)))

@@ -171,41 +171,7 @@ enum Command {
     },
     /// Measure the speed-accuracy trade: run a ladder of settings for one kc, each in its
     /// own process, and write a table (Markdown) and a cost-error plot (PNG).
-    Trade {
-        /// Adhesion stiffness kc [N/m, paper units].
-        #[arg(long, default_value_t = 50.0)]
-        kc: f64,
-        /// Settings, comma separated, each PRESET[:section.key=value...].
-        #[arg(
-            long,
-            value_delimiter = ',',
-            default_value = "quick,teaching,teaching:time.dt_fraction=100,standard:drive.omega=0.05"
-        )]
-        settings: Vec<String>,
-        /// Shear each setting for this many turns of the outer wall (duration = turns/Ω), so
-        /// that settings with different Ω see the same strain.
-        #[arg(long, default_value_t = 0.2, conflicts_with = "duration")]
-        revolutions: f64,
-        /// Shear each setting for this many simulated seconds instead.
-        #[arg(long)]
-        duration: Option<f64>,
-        /// The setting the others are compared with (default: the costliest per simulated
-        /// second, i.e. the finest time step and smallest particles).
-        #[arg(long)]
-        reference: Option<String>,
-        /// Folder of the runs (one results folder per setting).
-        #[arg(long, default_value = "recordings/trade")]
-        out: PathBuf,
-        /// Folder of the table and the plot (default: the runs folder).
-        #[arg(long)]
-        report: Option<PathBuf>,
-        /// Re-use finished runs found in the runs folder instead of running them again.
-        #[arg(long)]
-        reuse: bool,
-        /// Print each setting's cost estimate and stop.
-        #[arg(long)]
-        dry_run: bool,
-    },
+    Trade(TradeArgs),
     /// A kc sweep: run one preset for several kc, each in its own process, and write a
     /// table against the paper's Table I and the Fig. 6 plot.
     Sweep {
@@ -405,27 +371,7 @@ fn dispatch(command: Command) -> anyhow::Result<()> {
             report,
             reuse,
         } => sweep(&preset, &kc, &set, duration, &out, report, reuse),
-        Command::Trade {
-            kc,
-            settings,
-            revolutions,
-            duration,
-            reference,
-            out,
-            report,
-            reuse,
-            dry_run,
-        } => trade(TradeArgs {
-            kc,
-            settings,
-            revolutions,
-            duration,
-            reference,
-            out,
-            report,
-            reuse,
-            dry_run,
-        }),
+        Command::Trade(args) => trade(args),
         Command::Check { preset } => {
             let params = Params::load(&preset)?;
             let d = params.derived();
@@ -794,15 +740,40 @@ fn sweep(
     Ok(())
 }
 
+#[derive(clap::Args)]
 struct TradeArgs {
+    /// Adhesion stiffness kc [N/m, paper units].
+    #[arg(long, default_value_t = 50.0)]
     kc: f64,
+    /// Settings, comma separated, each PRESET[:section.key=value...].
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_value = "quick,teaching,teaching:time.dt_fraction=100,standard:drive.omega=0.05"
+    )]
     settings: Vec<String>,
+    /// Shear each setting for this many turns of the outer wall (duration = turns/Ω), so
+    /// that settings with different Ω see the same strain.
+    #[arg(long, default_value_t = 0.2, conflicts_with = "duration")]
     revolutions: f64,
+    /// Shear each setting for this many simulated seconds instead.
+    #[arg(long)]
     duration: Option<f64>,
+    /// The setting the others are compared with (default: the costliest per simulated
+    /// second, i.e. the finest time step and smallest particles).
+    #[arg(long)]
     reference: Option<String>,
+    /// Folder of the runs (one results folder per setting).
+    #[arg(long, default_value = "recordings/trade")]
     out: PathBuf,
+    /// Folder of the table and the plot (default: the runs folder).
+    #[arg(long)]
     report: Option<PathBuf>,
+    /// Re-use finished runs found in the runs folder instead of running them again.
+    #[arg(long)]
     reuse: bool,
+    /// Print each setting's cost estimate and stop.
+    #[arg(long)]
     dry_run: bool,
 }
 
