@@ -159,13 +159,21 @@ pub fn load_measured(setting: &Setting, results_dir: &Path) -> anyhow::Result<Me
 /// The observables compared, with how each error is formed.
 pub const OBSERVABLES: [&str; 6] = ["Rs-Rc top", "W top", "Bo", "<f> bottom", "alpha", "f0"];
 
-/// Values of [`OBSERVABLES`] of one run (SI; None where a fit failed).
-pub fn observables(r: &Results) -> [Option<f64>; 6] {
+/// Values of [`OBSERVABLES`] of one run (SI; None where a fit failed), with ⟨f⟩ near the
+/// bottom brought to the particle size `diameter` [m]: at a fixed filling height the
+/// contact forces grow as d² (a contact carries the weight of a column of cross-section
+/// ~d²), which is how scaled presets compare with the paper (and Bo is unchanged).
+pub fn observables(r: &Results, diameter: f64) -> [Option<f64>; 6] {
+    let size = if r.mean_diameter > 0.0 && diameter > 0.0 {
+        (diameter / r.mean_diameter).powi(2)
+    } else {
+        1.0
+    };
     [
         r.rs_minus_rc_top,
         r.top.map(|t| t.width),
         Some(r.bond_number),
-        Some(r.mean_force_bottom),
+        Some(r.mean_force_bottom * size),
         r.band_pdfs.alpha.map(|a| a.0),
         r.band_pdfs.f0.map(|f| f.0),
     ]
@@ -173,10 +181,12 @@ pub fn observables(r: &Results) -> [Option<f64>; 6] {
 
 /// Errors of `run` against `reference`, one per observable: relative |Δx|/|x_ref|, except
 /// for Rs − Rc, whose reference can be near zero: its error is |Δ(Rs − Rc)| in units of
-/// the reference's band width W. None where either value is missing (or x_ref = 0).
+/// the reference's band width W. Forces are compared at the reference's particle size
+/// ([`observables`]). None where either value is missing (or x_ref = 0).
 pub fn errors(run: &Results, reference: &Results) -> [Option<f64>; 6] {
-    let a = observables(run);
-    let b = observables(reference);
+    let d = reference.mean_diameter;
+    let a = observables(run, d);
+    let b = observables(reference, d);
     let width = reference.top.map(|t| t.width);
     let mut out = [None; 6];
     for k in 0..6 {
@@ -261,13 +271,17 @@ pub fn markdown(rows: &[Measured], reference: usize, kc: f64, command: &str) -> 
     let mut s = format!(
         "### kc = {kc} N/m\n\nCommand: `{command}`\n\nReference (most accurate run): `{}`. \
          Errors are relative to it; for Rs − Rc the error is |Δ(Rs − Rc)| in units of the \
-         reference's W at the top.\n\n",
+         reference's W at the top. ⟨f⟩ of larger particles is scaled by (⟨d⟩_ref/⟨d⟩)² (forces \
+         at a given depth grow as d²), so that it compares with the reference's.\n\n",
         r.setting.spec
     );
-    s += "| setting | particles | particle-steps | wall [s] | peak memory [MB] | Rs − Rc top [mm] | W top [mm] | Bo | ⟨f⟩ bottom [mN] | α | f0 |\n";
+    s += &format!(
+        "| setting | particles | particle-steps | wall [s] | peak memory [MB] | Rs − Rc top [mm] | W top [mm] | Bo | ⟨f⟩ bottom at ⟨d⟩ = {:.1} mm [mN] | α | f0 |\n",
+        r.results.mean_diameter * 1e3
+    );
     s += "|---|---|---|---|---|---|---|---|---|---|---|\n";
     for m in rows {
-        let v = observables(&m.results);
+        let v = observables(&m.results, r.results.mean_diameter);
         let e = errors(&m.results, &r.results);
         let both = |k: usize, scale: f64, digits: usize| {
             format!("{} ({})", cell(v[k], scale, digits), pct(e[k]))
