@@ -21,13 +21,14 @@ use crate::measure::fit::{ErfProfile, Model, RiesWidth, StretchedExpTail, UngerP
 
 const SIZE: (u32, u32) = (900, 600);
 const FONT: &str = "sans-serif";
-/// Series colours: blue, red, green, orange, purple (colour-blind friendly enough for four).
-const PALETTE: [RGBColor; 5] = [
+/// Series colours: blue, red, green, orange, purple, brown (matplotlib's "tab10" order).
+const PALETTE: [RGBColor; 6] = [
     RGBColor(31, 119, 180),
     RGBColor(214, 39, 40),
     RGBColor(44, 160, 44),
     RGBColor(255, 127, 14),
     RGBColor(148, 103, 189),
+    RGBColor(140, 86, 75),
 ];
 
 type Area<'a> = DrawingArea<BitMapBackend<'a>, Shift>;
@@ -523,7 +524,7 @@ pub fn write_trade_plot(
         .flat_map(|r| r.errors.iter().map(|(_, e)| *e))
         .filter(|e| e.is_finite())
         .fold(0.01f64, f64::max)
-        * 2.0;
+        * 6.0; // room for the legend above the points
     let png = render(|root| {
         let mut chart = ChartBuilder::on(root)
             .caption(title, (FONT, 22))
@@ -536,6 +537,8 @@ pub fn write_trade_plot(
             .configure_mesh()
             .x_desc(cost_label)
             .y_desc("relative error against the reference")
+            .x_label_formatter(&|v| format!("{v:.0e}"))
+            .y_label_formatter(&|v| format!("{v:.0e}"))
             .label_style((FONT, 15))
             .draw()
             .map_err(plot_err)?;

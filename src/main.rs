@@ -828,7 +828,10 @@ fn trade(a: TradeArgs) -> anyhow::Result<()> {
     let png = report.join(format!("trade-kc{}.png", a.kc));
     shearband::figures::write_trade_plot(
         &png,
-        &format!("cost against error, kc = {} N/m", a.kc),
+        &format!(
+            "kc = {} N/m: error against {}",
+            a.kc, rows[reference].setting.spec
+        ),
         "cost [particle-steps]",
         &plot_rows(&rows, reference),
     )?;
