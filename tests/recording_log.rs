@@ -509,25 +509,28 @@ fn truncated_file_reads_its_intact_prefix() {
         frames as usize
     );
 
+    // Cut the file at twenty places. Where the chunks end depends on the batcher's clock
+    // (and so on the machine's load); what must hold at every cut is that the scene is
+    // there and what decodes is an intact prefix of the frames, and some cut must keep a
+    // strict, non-empty prefix.
     let bytes = std::fs::read(&path).unwrap();
-    for fraction in [0.3, 0.6, 0.97] {
+    let mut strict_prefix_seen = false;
+    for k in 6..20 {
+        let fraction = k as f64 / 20.0;
         let cut = (bytes.len() as f64 * fraction) as usize;
-        let cut_path = temp_rrd(&format!("truncated-{fraction}"));
+        let cut_path = temp_rrd(&format!("truncated-{k}"));
         std::fs::write(&cut_path, &bytes[..cut]).unwrap();
         let part = read_rrd(&cut_path).unwrap();
         assert!(
             part.has(paths::CELL_OUTER),
             "cut at {fraction}: the scene comes first"
         );
-        let rows: Vec<_> = part.entity(paths::PARTICLES).temporal().collect();
-        assert!(!rows.is_empty(), "cut at {fraction}: no frame decoded");
-        if fraction < 0.9 {
-            assert!(
-                (rows.len() as u64) < frames,
-                "cut at {fraction}: {} rows",
-                rows.len()
-            );
-        }
+        let rows: Vec<_> = if part.has(paths::PARTICLES) {
+            part.entity(paths::PARTICLES).temporal().collect()
+        } else {
+            Vec::new()
+        };
+        strict_prefix_seen |= !rows.is_empty() && (rows.len() as u64) < frames;
         // What was decoded is intact: the first frames, complete.
         for (i, row) in rows.iter().enumerate() {
             assert_eq!(row.step, Some(100 * (i as i64 + 1)), "cut at {fraction}");
@@ -535,6 +538,10 @@ fn truncated_file_reads_its_intact_prefix() {
             assert_eq!(row.colors.as_ref().unwrap().len(), n);
         }
     }
+    assert!(
+        strict_prefix_seen,
+        "no cut kept part of the frames: the frames went out in one chunk"
+    );
     // Nothing but part of the stream header left: no panic, nothing decoded.
     let cut_path = temp_rrd("truncated-header");
     std::fs::write(&cut_path, &bytes[..10]).unwrap();
