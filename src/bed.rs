@@ -22,7 +22,9 @@ pub fn bed_key(params: &Params) -> u64 {
     p.time.dt_fraction = 1.0;
     p.name = String::new();
     p.record = Default::default();
-    let text = toml::to_string(&p).expect("params serialize");
+    // The preparation's own version: bump it when preparing the same parameters gives a
+    // different bed (2: particles numbered along a Morton curve), so old caches are not used.
+    let text = format!("bed v2\n{}", toml::to_string(&p).expect("params serialize"));
     fnv1a(text.as_bytes())
 }
 
