@@ -692,7 +692,7 @@ fn sweep(
     report: Option<PathBuf>,
     reuse: bool,
 ) -> anyhow::Result<()> {
-    use shearband::trade::{Setting, load_measured, run_setting};
+    use shearband::trade::{Setting, command_line, run_or_reuse};
     let spec = std::iter::once(preset.to_string())
         .chain(set.iter().cloned())
         .collect::<Vec<_>>()
@@ -708,19 +708,12 @@ fn sweep(
     let mut rows = Vec::new();
     for (kc, duration) in plan {
         let runs = shearband::trade::runs_dir(out, kc);
-        let dir = runs.join(setting.slug());
-        let measured = if reuse && dir.join("run.json").is_file() {
-            load_measured(&setting, &dir)?
-        } else {
-            eprintln!("running {spec} at kc = {kc} N/m for {duration:.2} s of shear");
-            run_setting(&exe, &setting, kc, duration, &runs)?
-        };
-        rows.push((kc, measured));
+        rows.push((
+            kc,
+            run_or_reuse(&exe, &setting, kc, duration, &runs, reuse)?,
+        ));
     }
-    let command = std::env::args()
-        .skip(1)
-        .fold(String::from("shearband"), |acc, x| acc + " " + &x);
-    let table = shearband::sweep::markdown(&rows, &command);
+    let table = shearband::sweep::markdown(&rows, &command_line());
     let report = report.unwrap_or_else(|| out.to_path_buf());
     std::fs::create_dir_all(&report)?;
     let stem = format!("sweep-{}", setting.slug());
@@ -779,7 +772,9 @@ struct TradeArgs {
 
 /// `shearband trade`: plan, run (or re-use) each setting, then the table and the plot.
 fn trade(a: TradeArgs) -> anyhow::Result<()> {
-    use shearband::trade::{Setting, load_measured, markdown, plot_rows, reference_index};
+    use shearband::trade::{
+        Setting, command_line, markdown, plot_rows, reference_index, run_or_reuse,
+    };
     let settings: Vec<Setting> = a
         .settings
         .iter()
@@ -806,21 +801,10 @@ fn trade(a: TradeArgs) -> anyhow::Result<()> {
     let exe = std::env::current_exe().context("locating the shearband executable")?;
     let mut rows = Vec::new();
     for (s, duration) in settings.iter().zip(plan) {
-        let dir = runs.join(s.slug());
-        let measured = if a.reuse && dir.join("run.json").is_file() {
-            eprintln!("re-using {}", dir.display());
-            load_measured(s, &dir)?
-        } else {
-            eprintln!("running {} for {duration:.2} s of shear", s.spec);
-            shearband::trade::run_setting(&exe, s, a.kc, duration, &runs)?
-        };
-        rows.push(measured);
+        rows.push(run_or_reuse(&exe, s, a.kc, duration, &runs, a.reuse)?);
     }
     let reference = reference_index(&rows, a.reference.as_deref())?;
-    let command = std::env::args()
-        .skip(1)
-        .fold(String::from("shearband"), |acc, x| acc + " " + &x);
-    let table = markdown(&rows, reference, a.kc, &command);
+    let table = markdown(&rows, reference, a.kc, &command_line());
     let report = a.report.unwrap_or(a.out);
     std::fs::create_dir_all(&report)?;
     let md = report.join(format!("trade-kc{}.md", a.kc));

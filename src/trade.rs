@@ -135,6 +135,34 @@ pub fn run_setting(
     load_measured(setting, &results_dir)
 }
 
+/// [`run_setting`], or with `reuse` the finished run already under `dir/<slug>/`.
+pub fn run_or_reuse(
+    exe: &Path,
+    setting: &Setting,
+    kc: f64,
+    duration: f64,
+    dir: &Path,
+    reuse: bool,
+) -> anyhow::Result<Measured> {
+    let results_dir = dir.join(setting.slug());
+    if reuse && results_dir.join("run.json").is_file() {
+        eprintln!("re-using {}", results_dir.display());
+        return load_measured(setting, &results_dir);
+    }
+    eprintln!(
+        "running {} at kc = {kc} N/m for {duration:.2} s of shear",
+        setting.spec
+    );
+    run_setting(exe, setting, kc, duration, dir)
+}
+
+/// The command line this process was started with, for the tables' "Command:" line.
+pub fn command_line() -> String {
+    std::env::args()
+        .skip(1)
+        .fold(String::from("shearband"), |acc, x| acc + " " + &x)
+}
+
 /// Reads back a finished setting's `run.json` and `results.json`.
 pub fn load_measured(setting: &Setting, results_dir: &Path) -> anyhow::Result<Measured> {
     let read = |name: &str| -> anyhow::Result<String> {
