@@ -86,6 +86,7 @@ pub struct Figure {
 
 /// Draws with `f` on a white canvas and encodes the result as PNG.
 fn render(f: impl Fn(&Area) -> anyhow::Result<()>) -> anyhow::Result<Vec<u8>> {
+    register_font();
     let (w, h) = SIZE;
     let mut rgb = vec![255u8; (w * h * 3) as usize];
     {
@@ -106,7 +107,6 @@ fn render(f: impl Fn(&Area) -> anyhow::Result<()>) -> anyhow::Result<Vec<u8>> {
 
 /// Renders every figure the results allow (none for a run without a band fit).
 pub fn render_figures(results: &Results, fields: &[BinFields]) -> anyhow::Result<Vec<Figure>> {
-    register_font();
     let mut out = Vec::new();
     let mut add = |name: &'static str, png: Vec<u8>| out.push(Figure { name, png });
     if !results.bands.is_empty() {
@@ -499,7 +499,6 @@ pub fn write_trade_plot(
     cost_label: &str,
     rows: &[TradePoint],
 ) -> anyhow::Result<()> {
-    register_font();
     if let Some(dir) = path.parent() {
         std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     }
@@ -590,7 +589,6 @@ pub struct SweepPoint {
 /// Fig. 6 of a sweep: (a) (Rs − Rc)/⟨d⟩ and W/⟨d⟩ at the top against the measured Bo;
 /// (b) measured Bo against Table I's, with the line of equality.
 pub fn write_sweep_plot(path: &Path, title: &str, points: &[SweepPoint]) -> anyhow::Result<()> {
-    register_font();
     let png = render(|root| {
         let panels = root.split_evenly((1, 2));
         let bo_max = points
