@@ -1,10 +1,30 @@
 //! `shearband trade` end to end on a tiny bed: one process per setting, each writing its
 //! cost; the table names the most accurate setting and the plot is written.
 
-use std::process::Command;
+use std::path::Path;
+use std::process::{Command, Output};
 
 mod common;
 use common::scene;
+
+/// Runs `shearband ARGS` in `dir`.
+fn shearband(dir: &Path, args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_shearband"))
+        .args(args)
+        .current_dir(dir)
+        .output()
+        .unwrap()
+}
+
+/// Runs `shearband ARGS` in `dir` and requires success.
+fn shearband_ok(dir: &Path, args: &[&str]) {
+    let out = shearband(dir, args);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
 
 #[test]
 fn trade_runs_each_setting_and_tabulates_cost_and_error() {
@@ -12,17 +32,22 @@ fn trade_runs_each_setting_and_tabulates_cost_and_error() {
     let params = scene::tiny_params();
     let preset = scene::write_preset(&params, &dir);
     let p = preset.to_str().unwrap();
-    let out = Command::new(env!("CARGO_BIN_EXE_shearband"))
-        .args(["trade", "--kc", "0", "--duration", "0.02", "--out", "runs"])
-        .args(["--report", "report", "--settings"])
-        .arg(format!("{p},{p}:time.dt_fraction=100"))
-        .current_dir(&dir)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
+    let settings = format!("{p},{p}:time.dt_fraction=100");
+    shearband_ok(
+        &dir,
+        &[
+            "trade",
+            "--kc",
+            "0",
+            "--duration",
+            "0.02",
+            "--out",
+            "runs",
+            "--report",
+            "report",
+            "--settings",
+            &settings,
+        ],
     );
     // Each setting ran for 0.02 s at its own time step: t_c/100 takes twice the steps.
     let cost = |slug: &str| -> shearband::trade::RunCost {
@@ -56,12 +81,18 @@ fn trade_runs_each_setting_and_tabulates_cost_and_error() {
     assert_eq!(&png[1..4], b"PNG");
 
     // A setting with a bad override is refused before anything runs, naming the field.
-    let bad = Command::new(env!("CARGO_BIN_EXE_shearband"))
-        .args(["trade", "--kc", "0", "--dry-run", "--settings"])
-        .arg(format!("{p}:time.dt_fraction=2"))
-        .current_dir(&dir)
-        .output()
-        .unwrap();
+    let bad_setting = format!("{p}:time.dt_fraction=2");
+    let bad = shearband(
+        &dir,
+        &[
+            "trade",
+            "--kc",
+            "0",
+            "--dry-run",
+            "--settings",
+            &bad_setting,
+        ],
+    );
     assert_eq!(bad.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&bad.stderr).contains("time.dt_fraction"));
 }
@@ -70,8 +101,9 @@ fn trade_runs_each_setting_and_tabulates_cost_and_error() {
 fn sweep_tabulates_each_kc_against_table_one() {
     let dir = scene::scratch("sweep");
     let preset = scene::write_preset(&scene::tiny_params(), &dir);
-    let out = Command::new(env!("CARGO_BIN_EXE_shearband"))
-        .args([
+    shearband_ok(
+        &dir,
+        &[
             "sweep",
             "--kc",
             "0,100",
@@ -79,15 +111,9 @@ fn sweep_tabulates_each_kc_against_table_one() {
             "0.02",
             "--out",
             "runs",
-        ])
-        .args(["--preset", preset.to_str().unwrap()])
-        .current_dir(&dir)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
+            "--preset",
+            preset.to_str().unwrap(),
+        ],
     );
     let table = std::fs::read_to_string(dir.join("runs/sweep-tiny.md")).unwrap();
     let rows: Vec<&str> = table
