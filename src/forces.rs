@@ -214,16 +214,18 @@ pub fn compute_forces(
     reactions.resize(neighbors.pairs.len(), Reaction::default());
     let slots = ReactionSlots(reactions.as_mut_ptr(), reactions.len());
     let ds_per_d = law.delta_star_per_diameter();
+    let Particles {
+        pos,
+        vel,
+        ang_vel,
+        force,
+        torque,
+        radius,
+        mass,
+        kind,
+        wall_contacts,
+    } = particles;
     {
-        let Particles {
-            pos,
-            vel,
-            ang_vel,
-            force,
-            torque,
-            radius,
-            ..
-        } = particles;
         let (pos, vel, ang_vel, radius) = (&pos[..], &vel[..], &ang_vel[..], &radius[..]);
         let PairPassView {
             pairs,
@@ -303,17 +305,6 @@ pub fn compute_forces(
 
     let second_start = &neighbors.second_start[..];
     let reactions: &[Reaction] = reactions;
-    let Particles {
-        pos,
-        vel,
-        ang_vel,
-        force,
-        torque,
-        radius,
-        mass,
-        kind,
-        wall_contacts,
-    } = particles;
     force
         .par_iter_mut()
         .zip(torque.par_iter_mut())
