@@ -12,29 +12,53 @@ pub struct BenchResult {
     pub threads: usize,
     pub particles: usize,
     pub steps: u64,
-    pub seconds: f64,
+    /// Wall time of each repetition of the timed steps [s].
+    pub seconds: Vec<f64>,
     pub contacts_per_particle: f64,
     /// Candidate pairs of the Verlet list per particle.
     pub pairs_per_particle: f64,
+    /// Neighbour-list rebuilds within one repetition.
     pub rebuilds: u64,
+    /// Wall time of one neighbour-list rebuild, timed alone (median of five) [s].
+    pub rebuild_seconds: f64,
     /// Bytes of the state and force pass ([`Simulation::memory_bytes`]).
     pub memory_bytes: usize,
 }
 
 impl BenchResult {
+    /// Particle-steps per second of every repetition, sorted.
+    pub fn rates(&self) -> Vec<f64> {
+        let work = self.particles as f64 * self.steps as f64;
+        let mut r: Vec<f64> = self.seconds.iter().map(|s| work / s).collect();
+        r.sort_by(f64::total_cmp);
+        r
+    }
+
+    /// Median particle-steps per second over the repetitions.
     pub fn particle_steps_per_second(&self) -> f64 {
-        self.particles as f64 * self.steps as f64 / self.seconds
+        median(&self.rates())
+    }
+}
+
+fn median(sorted: &[f64]) -> f64 {
+    let n = sorted.len();
+    match n {
+        0 => f64::NAN,
+        _ if n % 2 == 1 => sorted[n / 2],
+        _ => 0.5 * (sorted[n / 2 - 1] + sorted[n / 2]),
     }
 }
 
 /// Times `steps` sheared steps of a copy of `bed` (with the run parameters of `params`)
-/// on a pool of `threads` threads, after `warmup` untimed steps.
+/// on a pool of `threads` threads, `repeat` times in a row after `warmup` untimed steps.
+/// The repetitions continue one trajectory, so the VM's noise shows as their spread.
 pub fn run(
     bed: &Simulation,
     params: &Params,
     threads: usize,
     warmup: u64,
     steps: u64,
+    repeat: usize,
 ) -> BenchResult {
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
@@ -44,10 +68,23 @@ pub fn run(
         let mut sim = bed.clone();
         start_shear(&mut sim, params);
         sim.run_steps(warmup);
-        let rebuilds = sim.rebuilds;
-        let t0 = Instant::now();
-        sim.run_steps(steps);
-        let seconds = t0.elapsed().as_secs_f64();
+        let mut seconds = Vec::with_capacity(repeat);
+        let mut rebuilds = 0;
+        for _ in 0..repeat.max(1) {
+            let before = sim.rebuilds;
+            let t0 = Instant::now();
+            sim.run_steps(steps);
+            seconds.push(t0.elapsed().as_secs_f64());
+            rebuilds = sim.rebuilds - before;
+        }
+        let mut rebuild = [0.0; 5];
+        for t in &mut rebuild {
+            let mut copy = sim.clone();
+            let t0 = Instant::now();
+            copy.rebuild();
+            *t = t0.elapsed().as_secs_f64();
+        }
+        rebuild.sort_by(f64::total_cmp);
         BenchResult {
             threads,
             particles: sim.particles.len(),
@@ -55,7 +92,8 @@ pub fn run(
             seconds,
             contacts_per_particle: sim.coordination_number(),
             pairs_per_particle: sim.neighbors.pairs.len() as f64 / sim.particles.len() as f64,
-            rebuilds: sim.rebuilds - rebuilds,
+            rebuilds,
+            rebuild_seconds: rebuild[2],
             memory_bytes: sim.memory_bytes(),
         }
     })

@@ -7,6 +7,9 @@
 
 use glam::DVec3;
 use serde::{Deserialize, Serialize};
+use wide::{CmpGe, CmpGt, CmpLt};
+
+use crate::lanes::{F4, V3x4};
 
 /// Material parameters of one contact law, in SI units, after any preset scaling.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -167,7 +170,7 @@ impl ContactLaw {
     /// (2008) proposes: a contact held together by adhesion still resists sliding, and the
     /// limit is never negative (f_hys >= −kc·δ). Damping is left out of the limit so that
     /// friction does not flicker with the normal velocity.
-    #[inline]
+    #[inline(always)]
     pub fn evaluate(
         &self,
         k: &ContactKinematics,
@@ -201,6 +204,85 @@ impl ContactLaw {
 
         ContactForce {
             force: f_n * n + f_t,
+            n_cross_ft: n.cross(f_t),
+            normal_force: f_hys,
+        }
+    }
+}
+
+/// [`ContactKinematics`] of four contacts, one per lane.
+#[derive(Clone, Copy, Debug)]
+pub struct Kinematics4 {
+    pub normal: V3x4,
+    pub overlap: F4,
+    pub delta_star: F4,
+    pub relative_velocity: V3x4,
+}
+
+/// [`ContactState`] of four contacts, one per lane.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct State4 {
+    pub delta_max: F4,
+    pub xi: V3x4,
+}
+
+/// [`ContactForce`] of four contacts, one per lane.
+#[derive(Clone, Copy, Debug)]
+pub struct Force4 {
+    pub force: V3x4,
+    pub n_cross_ft: V3x4,
+    pub normal_force: F4,
+}
+
+impl ContactLaw {
+    /// [`Self::evaluate`] for four contacts at once: every branch is computed and the lane's
+    /// own one selected, with the scalar code's operations in its order, so each lane
+    /// gives exactly the scalar result (tested bit for bit).
+    #[inline(always)]
+    pub fn evaluate4(&self, k: &Kinematics4, state: &mut State4, dt: f64) -> Force4 {
+        let n = k.normal;
+        let (overlap, ds) = (k.overlap, k.delta_star);
+        let (k1, kp, kc) = (F4::splat(self.k1), F4::splat(self.kp), F4::splat(self.kc));
+
+        // hysteretic_force
+        let mut dm = overlap
+            .cmp_gt(state.delta_max)
+            .blend(overlap.min(ds), state.delta_max);
+        let k2 = dm
+            .cmp_ge(ds)
+            .blend(kp, k1 + F4::splat(self.kp - self.k1) * dm / ds);
+        let delta0 = (k2 - k1) / k2 * dm;
+        let force = k2 * (overlap - delta0);
+        let adhesive_limit = F4::splat(-self.kc) * overlap;
+        let adhesive = force.cmp_lt(adhesive_limit);
+        dm = adhesive.blend((k2 + kc) / (k2 - k1) * overlap, dm);
+        let f_hys = adhesive.blend(adhesive_limit, force);
+        state.delta_max = dm;
+
+        let v_n = k.relative_velocity.dot(n);
+        let f_n = f_hys - F4::splat(self.gamma_n) * v_n;
+        let v_t = k.relative_velocity - n.scale(v_n);
+        let mut xi = state.xi;
+        xi = xi - n.scale(xi.dot(n));
+        xi = xi + v_t.scale(F4::splat(dt));
+        let gamma_t = F4::splat(self.gamma_t);
+        let mut f_t = xi.scale(F4::splat(-self.kt)) - v_t.scale(gamma_t);
+        let limit = F4::splat(self.mu) * (f_hys + kc * overlap).max(F4::splat(0.0));
+        let f_t_len2 = f_t.dot(f_t);
+        let sliding = f_t_len2.cmp_gt(limit * limit);
+        if sliding.any() {
+            let slid = f_t.scale(limit / f_t_len2.sqrt());
+            let slid_xi = if self.kt > 0.0 {
+                (-(slid + v_t.scale(gamma_t))).over(F4::splat(self.kt))
+            } else {
+                V3x4::default()
+            };
+            f_t = V3x4::select(sliding, slid, f_t);
+            xi = V3x4::select(sliding, slid_xi, xi);
+        }
+        state.xi = xi;
+        Force4 {
+            force: n.scale(f_n) + f_t,
             n_cross_ft: n.cross(f_t),
             normal_force: f_hys,
         }
@@ -434,5 +516,80 @@ mod tests {
         assert!(ft.x < 0.0, "friction opposes sliding");
         // Spring reset to match the limit: kt·|ξ| = limit.
         assert!((law.kt * state.xi.length() - limit).abs() < 1e-12);
+    }
+
+    /// Every branch of the law (loading, unloading, adhesive limit, limit branch, sticking,
+    /// sliding) in random lanes: the four-lane law gives the scalar law's bits.
+    #[test]
+    fn four_lanes_give_the_scalar_bits() {
+        use crate::lanes::{LANES, V3x4};
+        use rand::{Rng, SeedableRng};
+        let law = ContactLaw {
+            mu: 0.5,
+            kt: 2.0 / 7.0 * 100.0,
+            gamma_n: 2e-3,
+            gamma_t: 5e-4,
+            ..paper(200.0)
+        };
+        let ds = law.delta_star(D);
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        let unit = |rng: &mut rand_chacha::ChaCha8Rng| {
+            DVec3::new(rng.random(), rng.random(), rng.random()) * 2.0 - DVec3::ONE
+        };
+        let mut seen_sliding = 0;
+        let mut seen_adhesive = 0;
+        for _ in 0..500 {
+            let mut kin = [None; LANES];
+            let mut states = [ContactState::default(); LANES];
+            for l in 0..LANES {
+                let normal = unit(&mut rng).normalize();
+                kin[l] = Some(ContactKinematics {
+                    normal,
+                    overlap: ds * rng.random_range(0.0..1.3),
+                    delta_star: ds,
+                    relative_velocity: unit(&mut rng) * rng.random_range(0.0..0.5),
+                });
+                states[l] = ContactState {
+                    delta_max: ds * rng.random_range(0.0..1.2f64).min(1.0),
+                    xi: unit(&mut rng) * ds * rng.random_range(0.0..0.5),
+                };
+            }
+            let kin = kin.map(Option::unwrap);
+            let k4 = Kinematics4 {
+                normal: V3x4::from_lanes(&kin.map(|k| k.normal)),
+                overlap: F4::new(kin.map(|k| k.overlap)),
+                delta_star: F4::new(kin.map(|k| k.delta_star)),
+                relative_velocity: V3x4::from_lanes(&kin.map(|k| k.relative_velocity)),
+            };
+            let mut s4 = State4 {
+                delta_max: F4::new(states.map(|s| s.delta_max)),
+                xi: V3x4::from_lanes(&states.map(|s| s.xi)),
+            };
+            let out = law.evaluate4(&k4, &mut s4, 1e-5);
+            let (force, torque) = (out.force.to_lanes(), out.n_cross_ft.to_lanes());
+            let (normal, dm, xi) = (
+                out.normal_force.to_array(),
+                s4.delta_max.to_array(),
+                s4.xi.to_lanes(),
+            );
+            for l in 0..LANES {
+                let mut state = states[l];
+                let want = law.evaluate(&kin[l], &mut state, 1e-5);
+                assert_eq!(force[l], want.force);
+                assert_eq!(torque[l], want.n_cross_ft);
+                assert_eq!(normal[l].to_bits(), want.normal_force.to_bits());
+                assert_eq!(dm[l].to_bits(), state.delta_max.to_bits());
+                assert_eq!(xi[l], state.xi);
+                seen_adhesive += (want.normal_force == -law.kc * kin[l].overlap) as usize;
+                let n = kin[l].normal;
+                let f_t = want.force - want.force.dot(n) * n;
+                let limit = law.mu * (want.normal_force + law.kc * kin[l].overlap).max(0.0);
+                seen_sliding += ((f_t.length() - limit).abs() <= 1e-9 * limit) as usize;
+            }
+        }
+        assert!(
+            seen_adhesive > 10 && seen_sliding > 10,
+            "{seen_adhesive} {seen_sliding}"
+        );
     }
 }

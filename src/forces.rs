@@ -8,11 +8,13 @@
 use glam::DVec3;
 use rayon::prelude::*;
 
-use crate::contact::{ContactForce, ContactKinematics, ContactLaw, ContactState};
+use crate::contact::{ContactKinematics, ContactLaw, ContactState, Kinematics4, State4};
 use crate::geometry::{Cell, Wall};
 use crate::integrator::half_kick;
+use crate::lanes::{F4, LANES, V3x4};
 use crate::neighbor::{NeighborList, Pair, PairPassView};
 use crate::particles::{Kind, Particles};
+use wide::CmpLt;
 
 /// What one pair contributes, in the frame of particle i. Kept small (64 bytes): it is
 /// written and read once per pair and step.
@@ -76,9 +78,10 @@ type Body = (DVec3, DVec3, DVec3, f64);
 type Bodies<'a> = (&'a [DVec3], &'a [DVec3], &'a [DVec3], &'a [f64]);
 
 /// Evaluates one pair: particle i (its data in `body_i`) against R(k·Θ)·x_j;
-/// `delta_star` is the pair's δmax^p.
+/// `delta_star` is the pair's δmax^p. The scalar statement of what the lanes of
+/// [`PairPass`] compute, kept as their test oracle.
+#[cfg(test)]
 #[allow(clippy::too_many_arguments)]
-#[inline]
 fn pair_force(
     body_i: Body,
     bodies: Bodies,
@@ -123,7 +126,7 @@ fn pair_force(
         delta_star,
         relative_velocity,
     };
-    let ContactForce {
+    let crate::contact::ContactForce {
         force,
         n_cross_ft,
         normal_force,
@@ -182,6 +185,187 @@ fn wall_forces(
         torque += out.torque(arm);
     }
     (force, torque)
+}
+
+/// What every block of the pair pass reads, and where it writes reactions.
+struct PairPass<'a> {
+    bodies: Bodies<'a>,
+    cell: &'a Cell,
+    law: &'a ContactLaw,
+    pairs: &'a [Pair],
+    d_eff: &'a [f64],
+    first_start: &'a [u32],
+    second_slot: &'a [u32],
+    slots: ReactionSlots,
+    ds_per_d: f64,
+    dt: f64,
+}
+
+impl PairPass<'_> {
+    /// Evaluates the pairs of particles `lo..lo + fc.len()` (history `s_block`, records
+    /// `o_block`), sets their own-pair force and torque and writes their reactions. On
+    /// x86-64 with AVX2 and FMA the same code runs compiled for them (VEX encoding: the
+    /// arithmetic is unchanged, so results are bit-identical on any machine).
+    fn run_block(
+        &self,
+        lo: usize,
+        fc: &mut [DVec3],
+        tc: &mut [DVec3],
+        s_block: &mut [ContactState],
+        o_block: &mut [PairForce],
+    ) {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
+        {
+            // SAFETY: the CPU has the features the function is compiled for.
+            return unsafe { self.block_avx2(lo, fc, tc, s_block, o_block) };
+        }
+        self.block(lo, fc, tc, s_block, o_block)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    fn block_avx2(
+        &self,
+        lo: usize,
+        fc: &mut [DVec3],
+        tc: &mut [DVec3],
+        s_block: &mut [ContactState],
+        o_block: &mut [PairForce],
+    ) {
+        self.block(lo, fc, tc, s_block, o_block)
+    }
+
+    /// The pairs of the block in groups of [`LANES`]: gather the partners (rotated into
+    /// i's frame), evaluate geometry and law in lanes, then hand out, pair by pair in list
+    /// order, history, record, own force and reaction. The lanes compute exactly what
+    /// [`pair_force`] computes for one pair.
+    #[inline(always)]
+    fn block(
+        &self,
+        lo: usize,
+        fc: &mut [DVec3],
+        tc: &mut [DVec3],
+        s_block: &mut [ContactState],
+        o_block: &mut [PairForce],
+    ) {
+        let (pos, vel, ang_vel, radius) = self.bodies;
+        let (cell, pairs) = (self.cell, self.pairs);
+        let base = self.first_start[lo] as usize;
+        let end = self.first_start[lo + fc.len()] as usize;
+        fc.fill(DVec3::ZERO);
+        tc.fill(DVec3::ZERO);
+        for g0 in (base..end).step_by(LANES) {
+            let count = LANES.min(end - g0);
+            // Unused lanes stay zero: radius 0 never touches.
+            let mut bi = [(DVec3::ZERO, DVec3::ZERO, DVec3::ZERO, 0.0); LANES];
+            let mut bj = bi;
+            let mut ds = [0.0; LANES];
+            let mut history = [ContactState::default(); LANES];
+            for l in 0..count {
+                let g = g0 + l;
+                let Pair { i, j, image } = pairs[g];
+                let (i, j) = (i as usize, j as usize);
+                bi[l] = (pos[i], vel[i], ang_vel[i], radius[i]);
+                bj[l] = if image == 0 {
+                    (pos[j], vel[j], ang_vel[j], radius[j])
+                } else {
+                    let rot = cell.image(image);
+                    (
+                        rot.apply(pos[j]),
+                        rot.apply(vel[j]),
+                        rot.apply(ang_vel[j]),
+                        radius[j],
+                    )
+                };
+                ds[l] = self.d_eff[g] * self.ds_per_d;
+                history[l] = s_block[g - base];
+            }
+            let lane = |b: &[Body; LANES]| {
+                (
+                    V3x4::from_lanes(&b.map(|b| b.0)),
+                    V3x4::from_lanes(&b.map(|b| b.1)),
+                    V3x4::from_lanes(&b.map(|b| b.2)),
+                    F4::new(b.map(|b| b.3)),
+                )
+            };
+            let (xi, vi, wi, ai) = lane(&bi);
+            let (xj, vj, wj, aj) = lane(&bj);
+            let d = xi - xj;
+            let dist2 = d.dot(d);
+            let reach = ai + aj;
+            let touching = dist2.cmp_lt(reach * reach).move_mask();
+            let dist = dist2.sqrt();
+            let overlap = reach - dist;
+            let n = d.scale(F4::splat(1.0) / dist);
+            let half = F4::splat(0.5);
+            let arm_i = ai - half * overlap;
+            let arm_j = aj - half * overlap;
+            let relative_velocity = vi - wi.cross(n).scale(arm_i) - (vj + wj.cross(n).scale(arm_j));
+            let kin = Kinematics4 {
+                normal: n,
+                overlap,
+                delta_star: F4::new(ds),
+                relative_velocity,
+            };
+            let mut state = State4 {
+                delta_max: F4::new(history.map(|s| s.delta_max)),
+                xi: V3x4::from_lanes(&history.map(|s| s.xi)),
+            };
+            let out = self.law.evaluate4(&kin, &mut state, self.dt);
+            let (force, n_cross_ft) = (out.force.to_lanes(), out.n_cross_ft.to_lanes());
+            let (normal_force, overlap) = (out.normal_force.to_array(), overlap.to_array());
+            let (delta_max, xi) = (state.delta_max.to_array(), state.xi.to_lanes());
+            for l in 0..count {
+                let g = g0 + l;
+                let k = g - base;
+                if touching & (1 << l) == 0 {
+                    s_block[k] = ContactState::default();
+                    o_block[k] = PairForce {
+                        overlap: overlap[l],
+                        ..PairForce::default()
+                    };
+                    self.slots
+                        .write(self.second_slot[g] as usize, Reaction::default());
+                    continue;
+                }
+                s_block[k] = ContactState {
+                    delta_max: delta_max[l],
+                    xi: xi[l],
+                };
+                let o = PairForce {
+                    force: force[l],
+                    n_cross_ft: n_cross_ft[l],
+                    normal_force: normal_force[l],
+                    overlap: overlap[l],
+                };
+                o_block[k] = o;
+                let mut reaction = Reaction::default();
+                if o.overlap > 0.0 {
+                    let pair = pairs[g];
+                    let q = pair.i as usize - lo;
+                    fc[q] += o.force;
+                    tc[q] -= (bi[l].3 - 0.5 * o.overlap) * o.n_cross_ft;
+                    let arm_j = bj[l].3 - 0.5 * o.overlap;
+                    reaction = match pair.image {
+                        0 => Reaction {
+                            force: -o.force,
+                            torque: -(arm_j * o.n_cross_ft),
+                        },
+                        image => {
+                            // Back from i's frame to j's: R(−kΘ).
+                            let back = cell.image(-image);
+                            Reaction {
+                                force: -back.apply(o.force),
+                                torque: -back.apply(arm_j * o.n_cross_ft),
+                            }
+                        }
+                    };
+                }
+                self.slots.write(self.second_slot[g] as usize, reaction);
+            }
+        }
+    }
 }
 
 /// Particles per task of the pair pass: a block owns its particles' first-pair slots.
@@ -252,54 +436,21 @@ pub fn compute_forces(
             ou = o_tail;
             jobs.push((lo, fc, tc, s_head, o_head));
         }
+        let pass = PairPass {
+            bodies: (pos, vel, ang_vel, radius),
+            cell,
+            law,
+            pairs,
+            d_eff,
+            first_start,
+            second_slot,
+            slots,
+            ds_per_d,
+            dt,
+        };
         jobs.into_par_iter()
             .for_each(|(lo, fc, tc, s_block, o_block)| {
-                let base = first_start[lo] as usize;
-                for (q, (f, t)) in fc.iter_mut().zip(tc.iter_mut()).enumerate() {
-                    let i = lo + q;
-                    let range = first_start[i] as usize - base..first_start[i + 1] as usize - base;
-                    let (xi, vi, wi, ai) = (pos[i], vel[i], ang_vel[i], radius[i]);
-                    let mut fp = DVec3::ZERO;
-                    let mut tp = DVec3::ZERO;
-                    for k in range {
-                        let g = base + k;
-                        let o = pair_force(
-                            (xi, vi, wi, ai),
-                            (pos, vel, ang_vel, radius),
-                            cell,
-                            law,
-                            pairs[g],
-                            d_eff[g] * ds_per_d,
-                            &mut s_block[k],
-                            dt,
-                        );
-                        let mut reaction = Reaction::default();
-                        if o.overlap > 0.0 {
-                            fp += o.force;
-                            tp -= (ai - 0.5 * o.overlap) * o.n_cross_ft;
-                            let pair = pairs[g];
-                            let arm_j = radius[pair.j as usize] - 0.5 * o.overlap;
-                            reaction = match pair.image {
-                                0 => Reaction {
-                                    force: -o.force,
-                                    torque: -(arm_j * o.n_cross_ft),
-                                },
-                                image => {
-                                    // Back from i's frame to j's: R(−kΘ).
-                                    let back = cell.image(-image);
-                                    Reaction {
-                                        force: -back.apply(o.force),
-                                        torque: -back.apply(arm_j * o.n_cross_ft),
-                                    }
-                                }
-                            };
-                        }
-                        slots.write(second_slot[g] as usize, reaction);
-                        o_block[k] = o;
-                    }
-                    *f = fp;
-                    *t = tp;
-                }
+                pass.run_block(lo, fc, tc, s_block, o_block)
             });
     }
 
@@ -333,4 +484,93 @@ pub fn compute_forces(
             *f = fp;
             *t = tp;
         });
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+
+    /// A dense random packing of a 30° wedge (overlaps of every depth, pairs across the
+    /// periodic plane), random motion and history: the lane kernel writes exactly the
+    /// records and history the scalar [`pair_force`] gives, pair by pair.
+    #[test]
+    fn lane_kernel_matches_the_scalar_pair_bits() {
+        let cell = Cell::new(0.01, 0.02, 0.03, 30f64.to_radians());
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        let mut p = Particles::default();
+        for _ in 0..1500 {
+            let (r, t) = (
+                rng.random_range(0.011..0.029),
+                rng.random_range(0.0..cell.opening),
+            );
+            let x = DVec3::new(r * t.cos(), r * t.sin(), rng.random_range(0.001..0.006));
+            p.push(x, rng.random_range(4e-4..8e-4), 2000.0);
+        }
+        let v = |rng: &mut rand_chacha::ChaCha8Rng| {
+            DVec3::new(rng.random(), rng.random(), rng.random()) - 0.5
+        };
+        for i in 0..p.len() {
+            p.vel[i] = 0.1 * v(&mut rng);
+            p.ang_vel[i] = 50.0 * v(&mut rng);
+        }
+        let law = ContactLaw {
+            k1: 100.0,
+            kp: 500.0,
+            kc: 200.0,
+            phi_f: 0.05,
+            gamma_n: 2e-3,
+            kt: 28.0,
+            gamma_t: 5e-4,
+            mu: 0.5,
+        };
+        let mut list = NeighborList::build(&p, &cell, 1e-4, None, &vec![0; p.len()]);
+        let ds_per_d = law.delta_star_per_diameter();
+        for (k, s) in list.states.iter_mut().enumerate() {
+            *s = ContactState {
+                delta_max: list.d_eff[k] * ds_per_d * rng.random_range(0.0..1.0),
+                xi: 1e-5 * v(&mut rng),
+            };
+        }
+        let before = list.states.clone();
+        let env = Environment {
+            gravity: 0.0,
+            omega: 0.0,
+            damping: 0.0,
+        };
+        let (mut out, mut reactions) = (Vec::new(), Vec::new());
+        let mut q = p.clone();
+        compute_forces(
+            &mut q,
+            &mut list,
+            &mut out,
+            &mut reactions,
+            &cell,
+            &law,
+            env,
+            1e-5,
+            0.0,
+        );
+        let bodies = (&p.pos[..], &p.vel[..], &p.ang_vel[..], &p.radius[..]);
+        let (mut touching, mut periodic) = (0, 0);
+        for (k, pair) in list.pairs.iter().enumerate() {
+            let i = pair.i as usize;
+            let mut state = before[k];
+            let want = pair_force(
+                (p.pos[i], p.vel[i], p.ang_vel[i], p.radius[i]),
+                bodies,
+                &cell,
+                &law,
+                *pair,
+                list.d_eff[k] * ds_per_d,
+                &mut state,
+                1e-5,
+            );
+            assert_eq!(out[k], want, "pair {k}: {pair:?}");
+            assert_eq!(list.states[k], state, "pair {k}: {pair:?}");
+            touching += (want.overlap > 0.0) as usize;
+            periodic += (want.overlap > 0.0 && pair.image != 0) as usize;
+        }
+        assert!(touching > 1000 && periodic > 10, "{touching} {periodic}");
+    }
 }

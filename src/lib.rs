@@ -12,6 +12,7 @@ pub mod figures;
 pub mod forces;
 pub mod geometry;
 pub mod integrator;
+pub mod lanes;
 pub mod measure;
 pub mod neighbor;
 pub mod params;

@@ -148,6 +148,10 @@ enum Command {
         /// Thread counts to time, comma separated.
         #[arg(long, default_value = "1,2")]
         threads: String,
+        /// Timed repetitions per thread count (one trajectory): the median is reported
+        /// with the range, because a shared VM varies by ±10 %.
+        #[arg(long, default_value_t = 3)]
+        repeat: usize,
         /// Override a preset value, `section.key=value` (repeatable), e.g.
         /// `--set cell.opening_angle_deg=120` for a larger bed.
         #[arg(long = "set", value_name = "KEY=VALUE")]
@@ -317,6 +321,7 @@ fn dispatch(command: Command) -> anyhow::Result<()> {
             kc,
             steps,
             threads,
+            repeat,
             set,
             bed,
         } => {
@@ -332,19 +337,23 @@ fn dispatch(command: Command) -> anyhow::Result<()> {
             );
             for t in threads.split(',') {
                 let t: usize = t.trim().parse().context("--threads")?;
-                let r = shearband::bench::run(&bed, &params, t, steps / 10, steps);
+                let r = shearband::bench::run(&bed, &params, t, steps / 10, steps, repeat);
+                let rates = r.rates();
                 println!(
-                    "threads {}: {:.3e} particle-steps/s ({} particles x {} steps in {:.2} s, \
-                     {:.2} contacts/particle, {:.2} list pairs/particle, {} rebuilds, \
-                     {:.0} bytes/particle of state)",
+                    "threads {}: {:.3e} particle-steps/s (median of {}, range {:.3e}-{:.3e}; \
+                     {} particles x {} steps, {:.2} contacts/particle, {:.2} list \
+                     pairs/particle, {} rebuilds of {:.1} ms each, {:.0} bytes/particle of state)",
                     r.threads,
                     r.particle_steps_per_second(),
+                    rates.len(),
+                    rates[0],
+                    rates[rates.len() - 1],
                     r.particles,
                     r.steps,
-                    r.seconds,
                     r.contacts_per_particle,
                     r.pairs_per_particle,
                     r.rebuilds,
+                    1e3 * r.rebuild_seconds,
                     r.memory_bytes as f64 / r.particles as f64
                 );
             }
