@@ -212,7 +212,7 @@ impl PairPass<'_> {
         fc: &mut [DVec3],
         tc: &mut [DVec3],
         s_block: &mut [ContactState],
-        o_block: &mut [PairForce],
+        o_block: Option<&mut [PairForce]>,
     ) {
         #[cfg(target_arch = "x86_64")]
         if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
@@ -231,7 +231,7 @@ impl PairPass<'_> {
         fc: &mut [DVec3],
         tc: &mut [DVec3],
         s_block: &mut [ContactState],
-        o_block: &mut [PairForce],
+        o_block: Option<&mut [PairForce]>,
     ) {
         self.block(lo, fc, tc, s_block, o_block)
     }
@@ -247,7 +247,7 @@ impl PairPass<'_> {
         fc: &mut [DVec3],
         tc: &mut [DVec3],
         s_block: &mut [ContactState],
-        o_block: &mut [PairForce],
+        mut o_block: Option<&mut [PairForce]>,
     ) {
         let (pos, vel, ang_vel, radius) = self.bodies;
         let (cell, pairs) = (self.cell, self.pairs);
@@ -321,10 +321,12 @@ impl PairPass<'_> {
                 let k = g - base;
                 if touching & (1 << l) == 0 {
                     s_block[k] = ContactState::default();
-                    o_block[k] = PairForce {
-                        overlap: overlap[l],
-                        ..PairForce::default()
-                    };
+                    if let Some(records) = o_block.as_deref_mut() {
+                        records[k] = PairForce {
+                            overlap: overlap[l],
+                            ..PairForce::default()
+                        };
+                    }
                     self.slots
                         .write(self.second_slot[g] as usize, Reaction::default());
                     continue;
@@ -339,7 +341,9 @@ impl PairPass<'_> {
                     normal_force: normal_force[l],
                     overlap: overlap[l],
                 };
-                o_block[k] = o;
+                if let Some(records) = o_block.as_deref_mut() {
+                    records[k] = o;
+                }
                 let mut reaction = Reaction::default();
                 if o.overlap > 0.0 {
                     let pair = pairs[g];
@@ -371,7 +375,8 @@ impl PairPass<'_> {
 /// Particles per task of the pair pass: a block owns its particles' first-pair slots.
 const BLOCK: usize = 64;
 
-/// Evaluates all pairs into `out` (resized to the list), then sets every particle's force
+/// Evaluates all pairs, writing their records into `records` if given (resized to the
+/// list; measurement needs them, a plain step does not), then sets every particle's force
 /// and torque and, if `kick` > 0, applies the half kick v += F/m·kick to mobile particles.
 /// Glued particles get the force the mobile ones exert on them (for measuring wall
 /// stresses) but no wall forces or gravity.
@@ -386,7 +391,7 @@ const BLOCK: usize = 64;
 pub fn compute_forces(
     particles: &mut Particles,
     neighbors: &mut NeighborList,
-    out: &mut Vec<PairForce>,
+    records: Option<&mut Vec<PairForce>>,
     reactions: &mut Vec<Reaction>,
     cell: &Cell,
     law: &ContactLaw,
@@ -394,7 +399,10 @@ pub fn compute_forces(
     dt: f64,
     kick: f64,
 ) {
-    out.resize(neighbors.pairs.len(), PairForce::default());
+    let mut records = records.map(|r| {
+        r.resize(neighbors.pairs.len(), PairForce::default());
+        &mut r[..]
+    });
     reactions.resize(neighbors.pairs.len(), Reaction::default());
     let slots = ReactionSlots(reactions.as_mut_ptr(), reactions.len());
     let ds_per_d = law.delta_star_per_diameter();
@@ -421,7 +429,7 @@ pub fn compute_forces(
         // Split the pair arrays at block boundaries, so that each block gets its own
         // mutable slices of history and records.
         let mut jobs = Vec::with_capacity(force.len().div_ceil(BLOCK));
-        let (mut st, mut ou): (&mut [ContactState], &mut [PairForce]) = (states, out);
+        let mut st: &mut [ContactState] = states;
         for (b, (fc, tc)) in force
             .chunks_mut(BLOCK)
             .zip(torque.chunks_mut(BLOCK))
@@ -431,9 +439,12 @@ pub fn compute_forces(
             let hi = lo + fc.len();
             let len = (first_start[hi] - first_start[lo]) as usize;
             let (s_head, s_tail) = std::mem::take(&mut st).split_at_mut(len);
-            let (o_head, o_tail) = std::mem::take(&mut ou).split_at_mut(len);
             st = s_tail;
-            ou = o_tail;
+            let o_head = records.as_mut().map(|r| {
+                let (head, tail) = std::mem::take(r).split_at_mut(len);
+                *r = tail;
+                head
+            });
             jobs.push((lo, fc, tc, s_head, o_head));
         }
         let pass = PairPass {
@@ -543,7 +554,7 @@ mod tests {
         compute_forces(
             &mut q,
             &mut list,
-            &mut out,
+            Some(&mut out),
             &mut reactions,
             &cell,
             &law,

@@ -570,6 +570,7 @@ fn run(args: &RunArgs) -> anyhow::Result<()> {
         .clone()
         .unwrap_or_else(|| sibling(&file, &session, "results"));
     if let Some((results, fields)) = session.results() {
+        session.sim.ensure_pair_records();
         write_results(&results, &fields, &session.sim, &results_dir)?;
         eprintln!("{}", results.one_line());
     }

@@ -409,8 +409,11 @@ impl Session {
             {
                 return Ok(false);
             }
-            self.sim.step();
+            let next = self.sim.steps + 1;
+            self.sim
+                .advance(next.is_multiple_of(every) || next == target);
             if self.sim.steps.is_multiple_of(every) {
+                self.sim.ensure_pair_records();
                 self.sim.check_health(self.ceiling)?;
                 self.frame();
             }
@@ -429,6 +432,7 @@ impl Session {
 
     /// Measures and, if recording, sends a frame.
     fn frame(&mut self) {
+        self.sim.ensure_pair_records();
         let mean_radius = self.params.derived().mean_radius;
         self.profile.accumulate(&self.sim);
         let profile = self.profile.profile();

@@ -17,8 +17,12 @@ pub struct Simulation {
     pub law: ContactLaw,
     pub particles: Particles,
     pub neighbors: NeighborList,
-    /// Last force evaluation of every pair in `neighbors` (same order).
+    /// Force evaluation of every pair in `neighbors` (same order) at step `records_at`:
+    /// measurement reads them, so a step writes them only when asked
+    /// ([`Self::advance`]); [`Self::step`] and [`Self::run_steps`] leave them current.
     pub pair_forces: Vec<PairForce>,
+    /// Step whose state `pair_forces` describe; None after a rebuild reordered the pairs.
+    records_at: Option<u64>,
     /// Scratch space of the force pass (reactions handed to second partners).
     reactions: Vec<Reaction>,
     pub env: Environment,
@@ -66,7 +70,7 @@ impl Simulation {
     ) -> Self {
         let mut sim = Self::unbuilt(cell, law, particles, env, dt, skin);
         sim.rebuild();
-        sim.evaluate_forces(0.0, 0.0);
+        sim.evaluate_forces(0.0, 0.0, true);
         sim
     }
 
@@ -103,6 +107,7 @@ impl Simulation {
             particles,
             neighbors: NeighborList::empty(skin),
             pair_forces: Vec::new(),
+            records_at: None,
             reactions: Vec::new(),
             env,
             dt,
@@ -112,8 +117,15 @@ impl Simulation {
         }
     }
 
-    /// One velocity-Verlet step: half kick and drift, (rebuild), forces and half kick.
+    /// One velocity-Verlet step, leaving the pair records current.
     pub fn step(&mut self) {
+        self.advance(true);
+    }
+
+    /// One velocity-Verlet step: half kick and drift, (rebuild), forces and half kick.
+    /// `records`: also write the pair records (about a third of the pair pass's memory
+    /// traffic, so steps that nobody measures skip them).
+    pub fn advance(&mut self, records: bool) {
         let h = 0.5 * self.dt;
         let turn = ZRotation::new(self.env.omega * self.dt);
         let moved2 = kick_drift(
@@ -127,24 +139,36 @@ impl Simulation {
         if moved2 > 0.25 * self.neighbors.skin * self.neighbors.skin {
             self.rebuild();
         }
-        self.evaluate_forces(self.dt, h);
         self.time += self.dt;
         self.steps += 1;
+        self.evaluate_forces(self.dt, h, records);
     }
 
-    /// Advances by `n` steps.
+    /// Advances by `n` steps, writing the pair records in the last one only.
     pub fn run_steps(&mut self, n: u64) {
-        for _ in 0..n {
-            self.step();
+        for k in 0..n {
+            self.advance(k + 1 == n);
         }
     }
 
-    /// Forces over a step of `dt` (0: history unchanged), then a half kick `h` (0: none).
-    fn evaluate_forces(&mut self, dt: f64, h: f64) {
+    /// Makes `pair_forces` describe the current state (recomputed only if stale, e.g.
+    /// after a rebuild at a checkpoint), before measuring.
+    pub fn ensure_pair_records(&mut self) {
+        if self.records_at != Some(self.steps) {
+            self.recompute_pair_records();
+        }
+    }
+
+    /// Forces over a step of `dt` (0: history unchanged), then a half kick `h` (0: none),
+    /// writing the pair records (of the state at step `steps`) if `records`.
+    fn evaluate_forces(&mut self, dt: f64, h: f64, records: bool) {
+        if records {
+            self.records_at = Some(self.steps);
+        }
         compute_forces(
             &mut self.particles,
             &mut self.neighbors,
-            &mut self.pair_forces,
+            records.then_some(&mut self.pair_forces),
             &mut self.reactions,
             &self.cell,
             &self.law,
@@ -157,7 +181,7 @@ impl Simulation {
     /// Re-evaluates forces at the current state without advancing time (dt = 0 adds no
     /// tangential slip), e.g. after the contact law changed.
     pub fn refresh_forces(&mut self) {
-        self.evaluate_forces(0.0, 0.0);
+        self.evaluate_forces(0.0, 0.0, true);
     }
 
     /// Bytes held by the state and the force pass (particles, neighbour list with history,
@@ -191,10 +215,11 @@ impl Simulation {
     pub fn recompute_pair_records(&mut self) {
         let mut particles = self.particles.clone();
         let mut neighbors = self.neighbors.clone();
+        self.records_at = Some(self.steps);
         compute_forces(
             &mut particles,
             &mut neighbors,
-            &mut self.pair_forces,
+            Some(&mut self.pair_forces),
             &mut self.reactions,
             &self.cell,
             &self.law,
@@ -230,6 +255,7 @@ impl Simulation {
         }
         let skin = self.neighbors.skin;
         self.neighbors = NeighborList::build(p, cell, skin, Some(&self.neighbors), &shifts);
+        self.records_at = None;
         self.rebuilds += 1;
     }
 
@@ -376,5 +402,73 @@ impl Simulation {
             .filter(|&i| p.is_mobile(i))
             .map(|i| p.mass[i] * p.vel[i])
             .fold(DVec3::ZERO, |a, b| a + b)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+
+    /// A random, overlapping packing of a 30° wedge under gravity, with friction and
+    /// adhesion: every branch of the step is exercised.
+    fn packing() -> Simulation {
+        let cell = Cell::new(0.01, 0.02, 0.03, 30f64.to_radians());
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        let mut p = Particles::default();
+        for _ in 0..800 {
+            let (r, t) = (
+                rng.random_range(0.011..0.029),
+                rng.random_range(0.0..cell.opening),
+            );
+            let x = DVec3::new(r * t.cos(), r * t.sin(), rng.random_range(0.001..0.004));
+            p.push(x, rng.random_range(4e-4..8e-4), 2000.0);
+        }
+        let law = ContactLaw {
+            k1: 100.0,
+            kp: 500.0,
+            kc: 100.0,
+            phi_f: 0.05,
+            gamma_n: 2e-3,
+            kt: 28.0,
+            gamma_t: 5e-4,
+            mu: 0.5,
+        };
+        let env = Environment {
+            gravity: 9.81,
+            omega: 0.0,
+            damping: 0.0,
+        };
+        Simulation::new(cell, law, p, env, 1e-6, 1e-5)
+    }
+
+    /// Skipping the pair records in unmeasured steps changes no trajectory, and records
+    /// made stale by a rebuild are recomputed on demand for the new pair order.
+    #[test]
+    fn records_are_written_only_when_asked_and_stay_consistent() {
+        let mut a = packing();
+        let mut b = a.clone();
+        a.run_steps(60);
+        for _ in 0..60 {
+            b.step();
+        }
+        assert!(a.rebuilds > 1, "the run must cross a rebuild");
+        assert_eq!(a.particles, b.particles);
+        assert_eq!(a.neighbors.states, b.neighbors.states);
+        assert_eq!(a.pair_forces, b.pair_forces);
+
+        a.rebuild();
+        a.ensure_pair_records();
+        let p = &a.particles;
+        assert_eq!(a.pair_forces.len(), a.neighbors.pairs.len());
+        let mut touching = 0;
+        for (pair, o) in a.neighbors.pairs.iter().zip(&a.pair_forces) {
+            let (i, j) = (pair.i as usize, pair.j as usize);
+            let xj = a.cell.image(pair.image).apply(p.pos[j]);
+            let overlap = p.radius[i] + p.radius[j] - (p.pos[i] - xj).length();
+            assert!((o.overlap - overlap).abs() < 1e-15, "{pair:?}");
+            touching += (overlap > 0.0) as usize;
+        }
+        assert!(touching > 100, "{touching}");
     }
 }
