@@ -12,7 +12,7 @@ use crate::contact::{ContactKinematics, ContactLaw, ContactState, Kinematics4, S
 use crate::geometry::{Cell, Wall};
 use crate::integrator::half_kick;
 use crate::lanes::{F4, LANES, V3x4};
-use crate::neighbor::{NeighborList, Pair, PairPassView};
+use crate::neighbor::{IN_BLOCK, NeighborList, Pair, PairPassView};
 use crate::particles::{Kind, Particles};
 use wide::CmpLt;
 
@@ -42,9 +42,9 @@ pub struct Reaction {
 
 /// The reaction slots, written by the pair-pass tasks at scattered places.
 ///
-/// Sound because `NeighborList::second_slot` is a permutation of the pairs: every pair
-/// writes one slot that no other pair writes, and the slots are read only after the pair
-/// pass has joined. A scattered write (buffered by the CPU) replaces the scattered read
+/// Sound because the slots of `NeighborList::second_slot` are a permutation of the pairs
+/// that cross blocks: every such pair writes one slot that no other pair writes, and the
+/// slots are read only after the pair pass has joined. A scattered write (buffered by the CPU) replaces the scattered read
 /// the gather pass would otherwise stall on.
 #[derive(Clone, Copy)]
 struct ReactionSlots(*mut Reaction, usize);
@@ -327,8 +327,10 @@ impl PairPass<'_> {
                             ..PairForce::default()
                         };
                     }
-                    self.slots
-                        .write(self.second_slot[g] as usize, Reaction::default());
+                    if self.second_slot[g] != IN_BLOCK {
+                        self.slots
+                            .write(self.second_slot[g] as usize, Reaction::default());
+                    }
                     continue;
                 }
                 s_block[k] = ContactState {
@@ -366,14 +368,19 @@ impl PairPass<'_> {
                         }
                     };
                 }
-                self.slots.write(self.second_slot[g] as usize, reaction);
+                match self.second_slot[g] {
+                    // The partner is in this block: hand the reaction over at once.
+                    IN_BLOCK => {
+                        let q = pairs[g].j as usize - lo;
+                        fc[q] += reaction.force;
+                        tc[q] += reaction.torque;
+                    }
+                    slot => self.slots.write(slot as usize, reaction),
+                }
             }
         }
     }
 }
-
-/// Particles per task of the pair pass: a block owns its particles' first-pair slots.
-const BLOCK: usize = 64;
 
 /// Evaluates all pairs, writing their records into `records` if given (resized to the
 /// list; measurement needs them, a plain step does not), then sets every particle's force
@@ -382,11 +389,13 @@ const BLOCK: usize = 64;
 /// stresses) but no wall forces or gravity.
 ///
 /// Two passes. The pair pass runs over blocks of particles i and evaluates the pairs
-/// (i, j) that i owns (pairs are sorted by i), summing their forces on i at once and
-/// writing the reaction on j into j's reaction slot. The gather pass adds, per particle,
-/// its reaction slots (contiguous), then walls, gravity and the kick. Every particle sums
-/// its terms in the same fixed order (own pairs, then reactions in pair order, then
-/// walls), so results are identical for any thread count. `reactions` is scratch space.
+/// (i, j) that i owns (pairs are sorted by i), adding their forces to i at once and the
+/// reaction to j, if j is in the same block, or else writing it into j's reaction slot.
+/// The gather pass adds, per particle, its reaction slots (contiguous), then walls,
+/// gravity and the kick. Every particle sums its terms in the same fixed order (the
+/// block's pairs in list order, then the slots in pair order, then walls), and the blocks
+/// depend on the bed only, so results are identical for any thread count. `reactions` is
+/// scratch space.
 #[allow(clippy::too_many_arguments)]
 pub fn compute_forces(
     particles: &mut Particles,
@@ -403,7 +412,9 @@ pub fn compute_forces(
         r.resize(neighbors.pairs.len(), PairForce::default());
         &mut r[..]
     });
-    reactions.resize(neighbors.pairs.len(), Reaction::default());
+    reactions.resize(neighbors.cross_pairs(), Reaction::default());
+    // A block owns its particles' first pairs and the reactions between its particles.
+    let block = neighbors.block.max(1);
     let slots = ReactionSlots(reactions.as_mut_ptr(), reactions.len());
     let ds_per_d = law.delta_star_per_diameter();
     let Particles {
@@ -428,14 +439,14 @@ pub fn compute_forces(
         } = neighbors.pair_pass_view();
         // Split the pair arrays at block boundaries, so that each block gets its own
         // mutable slices of history and records.
-        let mut jobs = Vec::with_capacity(force.len().div_ceil(BLOCK));
+        let mut jobs = Vec::with_capacity(force.len().div_ceil(block));
         let mut st: &mut [ContactState] = states;
         for (b, (fc, tc)) in force
-            .chunks_mut(BLOCK)
-            .zip(torque.chunks_mut(BLOCK))
+            .chunks_mut(block)
+            .zip(torque.chunks_mut(block))
             .enumerate()
         {
-            let lo = b * BLOCK;
+            let lo = b * block;
             let hi = lo + fc.len();
             let len = (first_start[hi] - first_start[lo]) as usize;
             let (s_head, s_tail) = std::mem::take(&mut st).split_at_mut(len);
@@ -504,7 +515,8 @@ mod tests {
 
     /// A dense random packing of a 30° wedge (overlaps of every depth, pairs across the
     /// periodic plane), random motion and history: the lane kernel writes exactly the
-    /// records and history the scalar [`pair_force`] gives, pair by pair.
+    /// records and history the scalar [`pair_force`] gives, pair by pair, and every
+    /// particle the sum of its pairs.
     #[test]
     fn lane_kernel_matches_the_scalar_pair_bits() {
         let cell = Cell::new(0.01, 0.02, 0.03, 30f64.to_radians());
@@ -512,10 +524,10 @@ mod tests {
         let mut p = Particles::default();
         for _ in 0..1500 {
             let (r, t) = (
-                rng.random_range(0.011..0.029),
+                rng.random_range(0.0115..0.0285),
                 rng.random_range(0.0..cell.opening),
             );
-            let x = DVec3::new(r * t.cos(), r * t.sin(), rng.random_range(0.001..0.006));
+            let x = DVec3::new(r * t.cos(), r * t.sin(), rng.random_range(0.001..0.005));
             p.push(x, rng.random_range(4e-4..8e-4), 2000.0);
         }
         let v = |rng: &mut rand_chacha::ChaCha8Rng| {
@@ -583,5 +595,36 @@ mod tests {
             periodic += (want.overlap > 0.0 && pair.image != 0) as usize;
         }
         assert!(touching > 1000 && periodic > 10, "{touching} {periodic}");
+
+        // Every particle got its own pairs' forces and the reactions of the others, in
+        // its frame, whether handed over inside a block or through a slot (no particle
+        // reaches a wall: they are 1.5 mm from the cylinders and 1 mm above the bottom,
+        // and at most 0.8 mm in radius).
+        let mut want = vec![(DVec3::ZERO, DVec3::ZERO); p.len()];
+        for (pair, o) in list.pairs.iter().zip(&out) {
+            if o.overlap <= 0.0 {
+                continue;
+            }
+            let (i, j) = (pair.i as usize, pair.j as usize);
+            let back = cell.image(-pair.image);
+            want[i].0 += o.force;
+            want[i].1 -= (p.radius[i] - 0.5 * o.overlap) * o.n_cross_ft;
+            want[j].0 -= back.apply(o.force);
+            want[j].1 -= back.apply((p.radius[j] - 0.5 * o.overlap) * o.n_cross_ft);
+        }
+        let scale = want.iter().map(|w| w.0.length()).fold(0.0, f64::max);
+        let torque_scale = want.iter().map(|w| w.1.length()).fold(0.0, f64::max);
+        for (k, (f, t)) in want.iter().enumerate() {
+            assert!((q.force[k] - *f).length() <= 1e-12 * scale, "particle {k}");
+            assert!(
+                (q.torque[k] - *t).length() <= 1e-12 * torque_scale,
+                "particle {k}"
+            );
+        }
+        let crossing = list.cross_pairs();
+        assert!(
+            crossing > 100 && crossing < list.pairs.len(),
+            "both kinds of hand-over: {crossing}"
+        );
     }
 }

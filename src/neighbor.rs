@@ -52,16 +52,32 @@ pub struct NeighborList {
     pub d_eff: Vec<f64>,
     /// Pairs with first particle p are `pairs[first_start[p]..first_start[p+1]]`.
     pub first_start: Vec<u32>,
-    /// Reaction slots: the reactions on particle p are `second_start[p]..second_start[p+1]`
-    /// (its pairs as second partner, in pair order), and pair k writes slot
-    /// `second_slot[k]`. Private: that it is a permutation of the pairs is what makes the
-    /// force pass's parallel writes sound, and only [`Self::build`] makes one.
+    /// Particles per block of the pair pass ([`block_size`]): a pair whose partners share
+    /// a block hands its reaction over inside the block's task.
+    pub block: usize,
+    /// Reaction slots of the pairs whose partners lie in different blocks: the reactions
+    /// on particle p are `second_start[p]..second_start[p+1]` (in pair order), and such a
+    /// pair k writes slot `second_slot[k]`; a pair within one block has [`IN_BLOCK`].
+    /// Private: that the slots are a permutation of `0..cross_pairs` is what makes the
+    /// force pass's parallel writes sound, and only [`Self::build`] makes them.
     second_slot: Vec<u32>,
     pub second_start: Vec<u32>,
     /// Positions at the last build; a rebuild is due once any particle moved skin/2.
     pub reference: Vec<DVec3>,
     /// Skin [m].
     pub skin: f64,
+}
+
+/// `second_slot` of a pair whose partners lie in one block (no slot).
+pub const IN_BLOCK: u32 = u32::MAX;
+
+/// Particles per block of the pair pass for a bed of `n`: about 32 blocks (enough for the
+/// threads to balance), at least 64 and at most 1024, a power of two. It depends on the bed
+/// only, never on the thread count, so sums keep their order for any number of threads.
+/// Larger blocks keep more pairs inside one block (36 % at 64 particles, 55 % at 256, 70 %
+/// at 1024 in a Morton-numbered bed), whose reactions then skip the slot array.
+pub fn block_size(n: usize) -> usize {
+    (n / 32).clamp(64, 1024).next_power_of_two().min(1024)
 }
 
 /// The neighbour list as the pair pass sees it ([`NeighborList::pair_pass_view`]).
@@ -108,11 +124,15 @@ impl NeighborList {
         if let Some(old) = old {
             carry_history(old, cell, shifts, &pairs, &mut states);
         }
+        let block = block_size(n);
+        let crosses = |p: &Pair| p.i as usize / block != p.j as usize / block;
         let mut first_start = vec![0u32; n + 1];
         let mut second_count = vec![0u32; n + 1];
         for p in &pairs {
             first_start[p.i as usize + 1] += 1;
-            second_count[p.j as usize + 1] += 1;
+            if crosses(p) {
+                second_count[p.j as usize + 1] += 1;
+            }
         }
         for k in 0..n {
             first_start[k + 1] += first_start[k];
@@ -120,8 +140,8 @@ impl NeighborList {
         }
         let second_start = second_count.clone();
         let mut fill = second_count;
-        let mut second_slot = vec![0u32; pairs.len()];
-        for (idx, p) in pairs.iter().enumerate() {
+        let mut second_slot = vec![IN_BLOCK; pairs.len()];
+        for (idx, p) in pairs.iter().enumerate().filter(|(_, p)| crosses(p)) {
             let slot = &mut fill[p.j as usize];
             second_slot[idx] = *slot;
             *slot += 1;
@@ -133,6 +153,7 @@ impl NeighborList {
             states,
             d_eff,
             first_start,
+            block,
             second_slot,
             second_start,
             reference: particles.pos.clone(),
@@ -140,9 +161,15 @@ impl NeighborList {
         }
     }
 
-    /// The reaction slot of every pair, a permutation of `0..pairs.len()`.
+    /// The reaction slot of every pair ([`IN_BLOCK`] for pairs within one block); the
+    /// other slots are a permutation of `0..cross_pairs()`.
     pub fn second_slot(&self) -> &[u32] {
         &self.second_slot
+    }
+
+    /// Pairs whose partners lie in different blocks: the length of the reaction array.
+    pub fn cross_pairs(&self) -> usize {
+        *self.second_start.last().unwrap_or(&0) as usize
     }
 
     /// What the pair pass reads and writes, borrowed apart: pairs, their history
