@@ -202,46 +202,11 @@ struct PairPass<'a> {
 }
 
 impl PairPass<'_> {
-    /// Evaluates the pairs of particles `lo..lo + fc.len()` (history `s_block`, records
-    /// `o_block`), sets their own-pair force and torque and writes their reactions. On
-    /// x86-64 with AVX2 and FMA the same code runs compiled for them (VEX encoding: the
-    /// arithmetic is unchanged, so results are bit-identical on any machine).
-    fn run_block(
-        &self,
-        lo: usize,
-        fc: &mut [DVec3],
-        tc: &mut [DVec3],
-        s_block: &mut [ContactState],
-        o_block: Option<&mut [PairForce]>,
-    ) {
-        #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
-        {
-            // SAFETY: the CPU has the features the function is compiled for.
-            return unsafe { self.block_avx2(lo, fc, tc, s_block, o_block) };
-        }
-        self.block(lo, fc, tc, s_block, o_block)
-    }
-
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2,fma")]
-    fn block_avx2(
-        &self,
-        lo: usize,
-        fc: &mut [DVec3],
-        tc: &mut [DVec3],
-        s_block: &mut [ContactState],
-        o_block: Option<&mut [PairForce]>,
-    ) {
-        self.block(lo, fc, tc, s_block, o_block)
-    }
-
     /// The pairs of the block in groups of [`LANES`]: gather the partners (rotated into
     /// i's frame), evaluate geometry and law in lanes, then hand out, pair by pair in list
     /// order, history, record, own force and reaction. The lanes compute exactly what
-    /// [`pair_force`] computes for one pair.
-    #[inline(always)]
-    fn block(
+    /// `pair_force` (the scalar test oracle) computes for one pair.
+    fn run_block(
         &self,
         lo: usize,
         fc: &mut [DVec3],
