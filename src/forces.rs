@@ -44,8 +44,8 @@ pub struct Reaction {
 ///
 /// Sound because the slots of `NeighborList::second_slot` are a permutation of the pairs
 /// that cross blocks: every such pair writes one slot that no other pair writes, and the
-/// slots are read only after the pair pass has joined. A scattered write (buffered by the CPU) replaces the scattered read
-/// the gather pass would otherwise stall on.
+/// slots are read only after the pair pass has joined. A scattered write (buffered by the
+/// CPU) replaces the scattered read the gather pass would otherwise stall on.
 #[derive(Clone, Copy)]
 struct ReactionSlots(*mut Reaction, usize);
 // SAFETY: see the type's documentation; tasks write disjoint slots.
@@ -284,41 +284,36 @@ impl PairPass<'_> {
             for l in 0..count {
                 let g = g0 + l;
                 let k = g - base;
-                if touching & (1 << l) == 0 {
+                let pair = pairs[g];
+                let touches = touching & (1 << l) != 0;
+                let mut reaction = None;
+                let o = if !touches {
                     s_block[k] = ContactState::default();
-                    if let Some(records) = o_block.as_deref_mut() {
-                        records[k] = PairForce {
-                            overlap: overlap[l],
-                            ..PairForce::default()
-                        };
+                    PairForce {
+                        overlap: overlap[l],
+                        ..PairForce::default()
                     }
-                    if self.second_slot[g] != IN_BLOCK {
-                        self.slots
-                            .write(self.second_slot[g] as usize, Reaction::default());
+                } else {
+                    s_block[k] = ContactState {
+                        delta_max: delta_max[l],
+                        xi: xi[l],
+                    };
+                    PairForce {
+                        force: force[l],
+                        n_cross_ft: n_cross_ft[l],
+                        normal_force: normal_force[l],
+                        overlap: overlap[l],
                     }
-                    continue;
-                }
-                s_block[k] = ContactState {
-                    delta_max: delta_max[l],
-                    xi: xi[l],
-                };
-                let o = PairForce {
-                    force: force[l],
-                    n_cross_ft: n_cross_ft[l],
-                    normal_force: normal_force[l],
-                    overlap: overlap[l],
                 };
                 if let Some(records) = o_block.as_deref_mut() {
                     records[k] = o;
                 }
-                let mut reaction = Reaction::default();
-                if o.overlap > 0.0 {
-                    let pair = pairs[g];
+                if touches && o.overlap > 0.0 {
                     let q = pair.i as usize - lo;
                     fc[q] += o.force;
                     tc[q] -= (bi[l].3 - 0.5 * o.overlap) * o.n_cross_ft;
                     let arm_j = bj[l].3 - 0.5 * o.overlap;
-                    reaction = match pair.image {
+                    reaction = Some(match pair.image {
                         0 => Reaction {
                             force: -o.force,
                             torque: -(arm_j * o.n_cross_ft),
@@ -331,16 +326,18 @@ impl PairPass<'_> {
                                 torque: -back.apply(arm_j * o.n_cross_ft),
                             }
                         }
-                    };
+                    });
                 }
-                match self.second_slot[g] {
+                match (self.second_slot[g], reaction) {
                     // The partner is in this block: hand the reaction over at once.
-                    IN_BLOCK => {
-                        let q = pairs[g].j as usize - lo;
-                        fc[q] += reaction.force;
-                        tc[q] += reaction.torque;
+                    (IN_BLOCK, Some(r)) => {
+                        let q = pair.j as usize - lo;
+                        fc[q] += r.force;
+                        tc[q] += r.torque;
                     }
-                    slot => self.slots.write(slot as usize, reaction),
+                    (IN_BLOCK, None) => {}
+                    // Every slot is written, with zero where nothing touches.
+                    (slot, r) => self.slots.write(slot as usize, r.unwrap_or_default()),
                 }
             }
         }
