@@ -214,7 +214,14 @@ enum Command {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    match dispatch(cli.command) {
+    // Run the command on a worker of the thread pool rather than beside it: each step has
+    // three short parallel passes, and a caller outside the pool sleeps and is woken for
+    // every one of them (a fifth of a small bed's run went to the scheduler).
+    let outcome = match rayon::ThreadPoolBuilder::new().build() {
+        Ok(pool) => pool.install(|| dispatch(cli.command)),
+        Err(e) => Err(anyhow::Error::new(e).context("starting the thread pool")),
+    };
+    match outcome {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("error: {e:#}");
