@@ -10,7 +10,7 @@ use rayon::prelude::*;
 
 use crate::contact::{ContactKinematics, ContactLaw, ContactState, Kinematics4, State4};
 use crate::geometry::{Cell, Wall};
-use crate::integrator::half_kick;
+use crate::integrator::{Drift, half_kick};
 use crate::lanes::{F4, LANES, V3x4};
 use crate::neighbor::{IN_BLOCK, NeighborList, Pair, PairPassView};
 use crate::particles::{Kind, Particles};
@@ -358,6 +358,11 @@ impl PairPass<'_> {
 /// block's pairs in list order, then the slots in pair order, then walls), and the blocks
 /// depend on the bed only, so results are identical for any thread count. `reactions` is
 /// scratch space.
+///
+/// With `next`, the gather goes on, particle by particle, with the next step's half kick
+/// and drift ([`Drift::particle`]; nothing else reads a particle's position or velocity
+/// once the pair pass has joined) and returns the largest squared displacement, as
+/// [`crate::integrator::kick_drift`] would; without, it returns 0.
 #[allow(clippy::too_many_arguments)]
 pub fn compute_forces(
     particles: &mut Particles,
@@ -369,7 +374,8 @@ pub fn compute_forces(
     env: Environment,
     dt: f64,
     kick: f64,
-) {
+    next: Option<&Drift>,
+) -> f64 {
     let mut records = records.map(|r| {
         r.resize(neighbors.pairs.len(), PairForce::default());
         &mut r[..]
@@ -444,11 +450,13 @@ pub fn compute_forces(
         .par_iter_mut()
         .zip(torque.par_iter_mut())
         .zip(wall_contacts.par_iter_mut())
+        .zip(pos.par_iter_mut())
         .zip(vel.par_iter_mut().zip(ang_vel.par_iter_mut()))
         .enumerate()
         .with_min_len(64)
-        .for_each(|(p, (((f, t), wall_states), (v, w)))| {
+        .map(|(p, ((((f, t), wall_states), x), (v, w)))| {
             let a = radius[p];
+            let m = mass[p];
             let mut fp = *f;
             let mut tp = *t;
             for r in &reactions[second_start[p] as usize..second_start[p + 1] as usize] {
@@ -456,9 +464,7 @@ pub fn compute_forces(
                 tp += r.torque;
             }
             if kind[p] == Kind::Mobile {
-                let m = mass[p];
-                let (fw, tw) =
-                    wall_forces(pos[p], *v, *w, a, wall_states, cell, law, env.omega, dt);
+                let (fw, tw) = wall_forces(*x, *v, *w, a, wall_states, cell, law, env.omega, dt);
                 fp += fw - DVec3::new(0.0, 0.0, m * env.gravity) - env.damping * m * *v;
                 tp += tw - env.damping * 0.4 * m * a * a * *w;
                 if kick > 0.0 {
@@ -467,7 +473,9 @@ pub fn compute_forces(
             }
             *f = fp;
             *t = tp;
-        });
+            next.map_or(0.0, |d| d.particle(p, kind[p], x, v, w, fp, tp, m, a))
+        })
+        .reduce(|| 0.0, f64::max)
 }
 
 #[cfg(test)]
@@ -535,6 +543,7 @@ mod tests {
             env,
             1e-5,
             0.0,
+            None,
         );
         let bodies = (&p.pos[..], &p.vel[..], &p.ang_vel[..], &p.radius[..]);
         let (mut touching, mut periodic) = (0, 0);

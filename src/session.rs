@@ -24,6 +24,9 @@ use crate::recording::{Message, Recorder};
 use crate::simulation::Simulation;
 use crate::snapshot::{SessionState, Snapshot};
 
+/// Most steps between two looks at the stop flag (Ctrl-C answers within this many steps).
+const STOP_POLL: u64 = 256;
+
 /// A command of the control channel.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Control {
@@ -409,9 +412,26 @@ impl Session {
             {
                 return Ok(false);
             }
-            let next = self.sim.steps + 1;
-            self.sim
-                .advance(next.is_multiple_of(every) || next == target);
+            // Run up to the next frame, checkpoint or the target in one stretch (the
+            // steps in between fuse their passes), polling the stop flag at least every
+            // STOP_POLL steps.
+            let threshold = self.next_checkpoint - 0.5 * dt;
+            let mut stretch = (every - self.sim.steps % every)
+                .min(target - self.sim.steps)
+                .min(STOP_POLL);
+            if checkpoint_every > 0.0 {
+                // Steps until the checkpoint test below first holds, on the same sums of dt.
+                let (mut time, mut k) = (self.sim.time, 0);
+                while k < stretch {
+                    time += dt;
+                    k += 1;
+                    if time >= threshold {
+                        break;
+                    }
+                }
+                stretch = k;
+            }
+            self.sim.run_steps(stretch);
             if self.sim.steps.is_multiple_of(every) {
                 self.sim.ensure_pair_records();
                 self.sim.check_health(self.ceiling)?;

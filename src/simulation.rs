@@ -5,8 +5,8 @@ use rayon::prelude::*;
 
 use crate::contact::ContactLaw;
 use crate::forces::{Environment, PairForce, Reaction, compute_forces};
-use crate::geometry::{Cell, ZRotation};
-use crate::integrator::kick_drift;
+use crate::geometry::Cell;
+use crate::integrator::{Drift, kick_drift};
 use crate::neighbor::NeighborList;
 use crate::particles::{Kind, Particles};
 
@@ -70,7 +70,7 @@ impl Simulation {
     ) -> Self {
         let mut sim = Self::unbuilt(cell, law, particles, env, dt, skin);
         sim.rebuild();
-        sim.evaluate_forces(0.0, 0.0, true);
+        sim.evaluate_forces(0.0, 0.0, true, false);
         sim
     }
 
@@ -119,35 +119,27 @@ impl Simulation {
 
     /// One velocity-Verlet step, leaving the pair records current.
     pub fn step(&mut self) {
-        self.advance(true);
+        self.run_steps(1);
     }
 
-    /// One velocity-Verlet step: half kick and drift, (rebuild), forces and half kick.
-    /// `records`: also write the pair records (about a third of the pair pass's memory
-    /// traffic, so steps that nobody measures skip them).
-    pub fn advance(&mut self, records: bool) {
-        let h = 0.5 * self.dt;
-        let turn = ZRotation::new(self.env.omega * self.dt);
-        let moved2 = kick_drift(
-            &mut self.particles,
-            h,
-            self.dt,
-            turn,
-            self.env.omega,
-            &self.neighbors.reference,
-        );
-        if moved2 > 0.25 * self.neighbors.skin * self.neighbors.skin {
-            self.rebuild();
-        }
-        self.time += self.dt;
-        self.steps += 1;
-        self.evaluate_forces(self.dt, h, records);
-    }
-
-    /// Advances by `n` steps, writing the pair records in the last one only.
+    /// Advances by `n` velocity-Verlet steps: half kick and drift, (rebuild), forces and
+    /// half kick. Inside the run each force pass goes on with the next step's kick and
+    /// drift, and only the last step writes the pair records (about a third of the pair
+    /// pass's memory traffic), so the state is observable, records included, at the end.
     pub fn run_steps(&mut self, n: u64) {
+        if n == 0 {
+            return;
+        }
+        let drift = Drift::new(self.dt, self.env.omega, &self.neighbors.reference);
+        let mut moved2 = kick_drift(&mut self.particles, &drift);
         for k in 0..n {
-            self.advance(k + 1 == n);
+            if moved2 > 0.25 * self.neighbors.skin * self.neighbors.skin {
+                self.rebuild();
+            }
+            self.time += self.dt;
+            self.steps += 1;
+            let last = k + 1 == n;
+            moved2 = self.evaluate_forces(self.dt, 0.5 * self.dt, last, !last);
         }
     }
 
@@ -160,12 +152,17 @@ impl Simulation {
     }
 
     /// Forces over a step of `dt` (0: history unchanged), then a half kick `h` (0: none),
-    /// writing the pair records (of the state at step `steps`) if `records`.
-    fn evaluate_forces(&mut self, dt: f64, h: f64, records: bool) {
+    /// writing the pair records (of the state at step `steps`) if `records`, and going on
+    /// with the next step's kick and drift if `drift_on` (returning the largest squared
+    /// displacement; 0 otherwise).
+    fn evaluate_forces(&mut self, dt: f64, h: f64, records: bool, drift_on: bool) -> f64 {
         if records {
             self.records_at = Some(self.steps);
         }
-        compute_forces(
+        // The drift reads the reference positions while the pass holds the list mutably.
+        let reference = std::mem::take(&mut self.neighbors.reference);
+        let drift = Drift::new(self.dt, self.env.omega, &reference);
+        let moved2 = compute_forces(
             &mut self.particles,
             &mut self.neighbors,
             records.then_some(&mut self.pair_forces),
@@ -175,13 +172,16 @@ impl Simulation {
             self.env,
             dt,
             h,
+            drift_on.then_some(&drift),
         );
+        self.neighbors.reference = reference;
+        moved2
     }
 
     /// Re-evaluates forces at the current state without advancing time (dt = 0 adds no
     /// tangential slip), e.g. after the contact law changed.
     pub fn refresh_forces(&mut self) {
-        self.evaluate_forces(0.0, 0.0, true);
+        self.evaluate_forces(0.0, 0.0, true, false);
     }
 
     /// Bytes held by the state and the force pass (particles, neighbour list with history,
@@ -226,6 +226,7 @@ impl Simulation {
             self.env,
             0.0,
             0.0,
+            None,
         );
     }
 
@@ -442,10 +443,11 @@ mod tests {
         Simulation::new(cell, law, p, env, 1e-6, 1e-5)
     }
 
-    /// Skipping the pair records in unmeasured steps changes no trajectory, and records
+    /// A run of steps (force passes fused with the next kick and drift, pair records only
+    /// in the last step) gives the bits of single steps, rebuilds included, and records
     /// made stale by a rebuild are recomputed on demand for the new pair order.
     #[test]
-    fn records_are_written_only_when_asked_and_stay_consistent() {
+    fn runs_of_steps_equal_single_steps_and_records_stay_consistent() {
         let mut a = packing();
         let mut b = a.clone();
         a.run_steps(60);
