@@ -415,12 +415,12 @@ impl Session {
             // Run up to the next frame, checkpoint or the target in one stretch (the
             // steps in between fuse their passes), polling the stop flag at least every
             // STOP_POLL steps.
-            let threshold = self.next_checkpoint - 0.5 * dt;
             let mut stretch = (every - self.sim.steps % every)
                 .min(target - self.sim.steps)
                 .min(STOP_POLL);
             if checkpoint_every > 0.0 {
                 // Steps until the checkpoint test below first holds, on the same sums of dt.
+                let threshold = self.next_checkpoint - 0.5 * dt;
                 let (mut time, mut k) = (self.sim.time, 0);
                 while k < stretch {
                     time += dt;
