@@ -222,17 +222,21 @@ impl PairPass<'_> {
         tc.fill(DVec3::ZERO);
         for g0 in (base..end).step_by(LANES) {
             let count = LANES.min(end - g0);
-            // Unused lanes stay zero: radius 0 never touches.
-            let mut bi = [(DVec3::ZERO, DVec3::ZERO, DVec3::ZERO, 0.0); LANES];
-            let mut bj = bi;
-            let mut ds = [0.0; LANES];
+            // Unused lanes are zero: radius 0 never touches. Built lane by lane (a zeroed
+            // array filled afterwards cost a memset per group).
             let mut history = [ContactState::default(); LANES];
-            for l in 0..count {
+            let mut ds = [0.0; LANES];
+            let none: Body = (DVec3::ZERO, DVec3::ZERO, DVec3::ZERO, 0.0);
+            let mut gather = |l: usize| {
+                if l >= count {
+                    return (none, none);
+                }
                 let g = g0 + l;
                 let Pair { i, j, image } = pairs[g];
                 let (i, j) = (i as usize, j as usize);
-                bi[l] = (pos[i], vel[i], ang_vel[i], radius[i]);
-                bj[l] = if image == 0 {
+                ds[l] = self.d_eff[g] * self.ds_per_d;
+                history[l] = s_block[g - base];
+                let body_j = if image == 0 {
                     (pos[j], vel[j], ang_vel[j], radius[j])
                 } else {
                     let rot = cell.image(image);
@@ -243,9 +247,10 @@ impl PairPass<'_> {
                         radius[j],
                     )
                 };
-                ds[l] = self.d_eff[g] * self.ds_per_d;
-                history[l] = s_block[g - base];
-            }
+                ((pos[i], vel[i], ang_vel[i], radius[i]), body_j)
+            };
+            let bodies: [(Body, Body); LANES] = std::array::from_fn(&mut gather);
+            let (bi, bj) = (bodies.map(|b| b.0), bodies.map(|b| b.1));
             let lane = |b: &[Body; LANES]| {
                 (
                     V3x4::from_lanes(&b.map(|b| b.0)),
