@@ -387,7 +387,7 @@ pub fn compute_forces(
     });
     reactions.resize(neighbors.cross_pairs(), Reaction::default());
     // A block owns its particles' first pairs and the reactions between its particles.
-    let block = neighbors.block.max(1);
+    let block = neighbors.block().max(1);
     let slots = ReactionSlots(reactions.as_mut_ptr(), reactions.len());
     let ds_per_d = law.delta_star_per_diameter();
     let Particles {

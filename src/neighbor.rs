@@ -53,8 +53,9 @@ pub struct NeighborList {
     /// Pairs with first particle p are `pairs[first_start[p]..first_start[p+1]]`.
     pub first_start: Vec<u32>,
     /// Particles per block of the pair pass ([`block_size`]): a pair whose partners share
-    /// a block hands its reaction over inside the block's task.
-    pub block: usize,
+    /// a block hands its reaction over inside the block's task. Private, like the slots
+    /// it classifies.
+    block: usize,
     /// Reaction slots of the pairs whose partners lie in different blocks: the reactions
     /// on particle p are `second_start[p]..second_start[p+1]` (in pair order), and such a
     /// pair k writes slot `second_slot[k]`; a pair within one block has [`IN_BLOCK`].
@@ -165,6 +166,11 @@ impl NeighborList {
     /// other slots are a permutation of `0..cross_pairs()`.
     pub fn second_slot(&self) -> &[u32] {
         &self.second_slot
+    }
+
+    /// Particles per block of the pair pass, as the slots were made for.
+    pub fn block(&self) -> usize {
+        self.block
     }
 
     /// Pairs whose partners lie in different blocks: the length of the reaction array.
