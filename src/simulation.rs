@@ -18,8 +18,8 @@ pub struct Simulation {
     pub particles: Particles,
     pub neighbors: NeighborList,
     /// Force evaluation of every pair in `neighbors` (same order) at step `records_at`:
-    /// measurement reads them, so a step writes them only when asked
-    /// ([`Self::advance`]); [`Self::step`] and [`Self::run_steps`] leave them current.
+    /// only measurement reads them, so [`Self::run_steps`] writes them in its last step
+    /// only; [`Self::step`] and [`Self::run_steps`] leave them current.
     pub pair_forces: Vec<PairForce>,
     /// Step whose state `pair_forces` describe; None after a rebuild reordered the pairs.
     records_at: Option<u64>,
