@@ -450,9 +450,9 @@ impl Session {
         Ok(true)
     }
 
-    /// Measures and, if recording, sends a frame.
+    /// Measures and, if recording, sends a frame (the caller has made the pair records
+    /// current).
     fn frame(&mut self) {
-        self.sim.ensure_pair_records();
         let mean_radius = self.params.derived().mean_radius;
         self.profile.accumulate(&self.sim);
         let profile = self.profile.profile();
