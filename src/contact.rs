@@ -101,12 +101,15 @@ impl ContactLaw {
     }
 
     /// Unloading stiffness k2(δmax), eq. (2): linear from k1 to kp, then kp.
+    ///
+    /// Through 1/δmax^p, which depends on the pair alone: the hot loop computes it while
+    /// the overlap is still being computed, so no division waits on the overlap.
     #[inline]
     pub fn k2(&self, delta_max: f64, delta_star: f64) -> f64 {
         if delta_max >= delta_star {
             self.kp
         } else {
-            self.k1 + (self.kp - self.k1) * delta_max / delta_star
+            self.k1 + (self.kp - self.k1) * (delta_max * (1.0 / delta_star))
         }
     }
 
@@ -133,8 +136,9 @@ impl ContactLaw {
 
     /// Hysteretic normal force without damping (positive = repulsive), updating δmax.
     ///
-    /// Loading on k1, unloading/reloading on k2(δmax) through δ0 = (1-k1/k2)·δmax,
-    /// the adhesive limit −kc·δ, and the reversible limit branch once δmax = δmax^p.
+    /// Loading on k1, unloading/reloading on k2(δmax) through δ0 = (1-k1/k2)·δmax, i.e.
+    /// f = k2·(δ − δ0) = k2·δ − (k2 − k1)·δmax (the form computed: no division), the
+    /// adhesive limit −kc·δ, and the reversible limit branch once δmax = δmax^p.
     /// Hitting the adhesive limit lowers δmax so that reloading starts on a new branch
     /// through the current point (MercuryDPM's `LinearPlasticViscoelastic`).
     #[inline]
@@ -143,8 +147,7 @@ impl ContactLaw {
             *delta_max = overlap.min(delta_star);
         }
         let k2 = self.k2(*delta_max, delta_star);
-        let delta0 = (k2 - self.k1) / k2 * *delta_max;
-        let force = k2 * (overlap - delta0);
+        let force = k2 * overlap - (k2 - self.k1) * *delta_max;
         let adhesive_limit = -self.kc * overlap;
         if force < adhesive_limit {
             // k2 > k1 here: with k2 = k1 the force k1·δ is never below −kc·δ.
@@ -195,7 +198,7 @@ impl ContactLaw {
         if f_t_len2 > limit * limit {
             f_t *= limit / f_t_len2.sqrt();
             xi = if self.kt > 0.0 {
-                -(f_t + self.gamma_t * v_t) / self.kt
+                -(f_t + self.gamma_t * v_t) * (1.0 / self.kt)
             } else {
                 DVec3::ZERO
             };
@@ -248,11 +251,11 @@ impl ContactLaw {
         let mut dm = overlap
             .cmp_gt(state.delta_max)
             .blend(overlap.min(ds), state.delta_max);
-        let k2 = dm
-            .cmp_ge(ds)
-            .blend(kp, k1 + F4::splat(self.kp - self.k1) * dm / ds);
-        let delta0 = (k2 - k1) / k2 * dm;
-        let force = k2 * (overlap - delta0);
+        let k2 = dm.cmp_ge(ds).blend(
+            kp,
+            k1 + F4::splat(self.kp - self.k1) * (dm * (F4::splat(1.0) / ds)),
+        );
+        let force = k2 * overlap - (k2 - k1) * dm;
         let adhesive_limit = F4::splat(-self.kc) * overlap;
         let adhesive = force.cmp_lt(adhesive_limit);
         dm = adhesive.blend((k2 + kc) / (k2 - k1) * overlap, dm);
@@ -270,16 +273,16 @@ impl ContactLaw {
         let limit = F4::splat(self.mu) * (f_hys + kc * overlap).max(F4::splat(0.0));
         let f_t_len2 = f_t.dot(f_t);
         let sliding = f_t_len2.cmp_gt(limit * limit);
-        if sliding.any() {
-            let slid = f_t.scale(limit / f_t_len2.sqrt());
-            let slid_xi = if self.kt > 0.0 {
-                (-(slid + v_t.scale(gamma_t))).over(F4::splat(self.kt))
-            } else {
-                V3x4::default()
-            };
-            f_t = V3x4::select(sliding, slid, f_t);
-            xi = V3x4::select(sliding, slid_xi, xi);
-        }
+        // Always computed, then selected: whether any lane slides is data-dependent and
+        // mispredicts often, which costs more than the square root and division.
+        let slid = f_t.scale(limit / f_t_len2.sqrt());
+        let slid_xi = if self.kt > 0.0 {
+            (-(slid + v_t.scale(gamma_t))).scale(F4::splat(1.0 / self.kt))
+        } else {
+            V3x4::default()
+        };
+        f_t = V3x4::select(sliding, slid, f_t);
+        xi = V3x4::select(sliding, slid_xi, xi);
         state.xi = xi;
         Force4 {
             force: n.scale(f_n) + f_t,

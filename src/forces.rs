@@ -11,10 +11,10 @@ use rayon::prelude::*;
 use crate::contact::{ContactKinematics, ContactLaw, ContactState, Kinematics4, State4};
 use crate::geometry::{Cell, Wall};
 use crate::integrator::{Drift, half_kick};
-use crate::lanes::{F4, LANES, V3x4};
+use crate::lanes::{self, F4, LANES, V3x4, ZRotation4};
 use crate::neighbor::{IN_BLOCK, NeighborList, Pair, PairPassView};
 use crate::particles::{Kind, Particles};
-use wide::CmpLt;
+use wide::{CmpGt, CmpLt};
 
 /// What one pair contributes, in the frame of particle i. Kept small (64 bytes): it is
 /// written and read once per pair and step.
@@ -73,6 +73,7 @@ pub struct Environment {
 }
 
 /// Particle data of one side of a pair: position, velocity, angular velocity, radius.
+#[cfg(test)]
 type Body = (DVec3, DVec3, DVec3, f64);
 /// The particle arrays a pair reads its partner from.
 type Bodies<'a> = (&'a [DVec3], &'a [DVec3], &'a [DVec3], &'a [f64]);
@@ -160,7 +161,11 @@ fn wall_forces(
     // Most particles touch no wall: one square root decides that for all three.
     let r = x.truncate().length();
     if x.z >= a && r - cell.inner_radius >= a && cell.outer_radius - r >= a {
-        *states = [ContactState::default(); 3];
+        // Read before writing: the history is nearly always clear already, and a write
+        // would dirty 96 bytes of every particle in every step.
+        if *states != [ContactState::default(); 3] {
+            *states = [ContactState::default(); 3];
+        }
         return (force, torque);
     }
     let delta_star = law.delta_star(2.0 * a);
@@ -215,58 +220,44 @@ impl PairPass<'_> {
         mut o_block: Option<&mut [PairForce]>,
     ) {
         let (pos, vel, ang_vel, radius) = self.bodies;
-        let (cell, pairs) = (self.cell, self.pairs);
+        let pairs = self.pairs;
         let base = self.first_start[lo] as usize;
         let end = self.first_start[lo + fc.len()] as usize;
         fc.fill(DVec3::ZERO);
         tc.fill(DVec3::ZERO);
         for g0 in (base..end).step_by(LANES) {
             let count = LANES.min(end - g0);
-            // Unused lanes are zero: radius 0 never touches. Built lane by lane (a zeroed
-            // array filled afterwards cost a memset per group).
-            let mut history = [ContactState::default(); LANES];
-            let mut ds = [0.0; LANES];
-            let none: Body = (DVec3::ZERO, DVec3::ZERO, DVec3::ZERO, 0.0);
-            let mut gather = |l: usize| {
-                if l >= count {
-                    return (none, none);
-                }
-                let g = g0 + l;
-                let Pair { i, j, image } = pairs[g];
-                let (i, j) = (i as usize, j as usize);
-                ds[l] = self.d_eff[g] * self.ds_per_d;
-                history[l] = s_block[g - base];
-                let body_j = if image == 0 {
-                    (pos[j], vel[j], ang_vel[j], radius[j])
-                } else {
-                    let rot = cell.image(image);
-                    (
-                        rot.apply(pos[j]),
-                        rot.apply(vel[j]),
-                        rot.apply(ang_vel[j]),
-                        radius[j],
-                    )
-                };
-                ((pos[i], vel[i], ang_vel[i], radius[i]), body_j)
-            };
-            let bodies: [(Body, Body); LANES] = std::array::from_fn(&mut gather);
-            let (bi, bj) = (bodies.map(|b| b.0), bodies.map(|b| b.1));
-            let lane = |b: &[Body; LANES]| {
-                (
-                    V3x4::from_lanes(&b.map(|b| b.0)),
-                    V3x4::from_lanes(&b.map(|b| b.1)),
-                    V3x4::from_lanes(&b.map(|b| b.2)),
-                    F4::new(b.map(|b| b.3)),
-                )
-            };
-            let (xi, vi, wi, ai) = lane(&bi);
-            let (xj, vj, wj, aj) = lane(&bj);
+            // Lanes past the block's last pair repeat it and are masked out.
+            let g: [usize; LANES] = std::array::from_fn(|l| g0 + l.min(count - 1));
+            let pair = g.map(|g| pairs[g]);
+            let (i, j) = (pair.map(|p| p.i as usize), pair.map(|p| p.j as usize));
+            let (xi, vi, wi) = (
+                V3x4::gather(pos, &i),
+                V3x4::gather(vel, &i),
+                V3x4::gather(ang_vel, &i),
+            );
+            let (mut xj, mut vj, mut wj) = (
+                V3x4::gather(pos, &j),
+                V3x4::gather(vel, &j),
+                V3x4::gather(ang_vel, &j),
+            );
+            let (ai, aj) = (lanes::gather(radius, &i), lanes::gather(radius, &j));
+            // Partners across the periodic plane, rotated into i's frame, R(kΘ). Few
+            // groups have one, so this branch is predictable; within such a group the
+            // other lanes turn by the identity, which keeps their bits.
+            let periodic = pair.iter().any(|p| p.image != 0);
+            if periodic {
+                let rot = self.rotations(pair.map(|p| p.image));
+                (xj, vj, wj) = (rot.apply(xj), rot.apply(vj), rot.apply(wj));
+            }
             let d = xi - xj;
             let dist2 = d.dot(d);
             let reach = ai + aj;
-            let touching = dist2.cmp_lt(reach * reach).move_mask();
+            let valid = F4::new(std::array::from_fn(|l| l as f64)).cmp_lt(F4::splat(count as f64));
+            let touching = dist2.cmp_lt(reach * reach) & valid;
             let dist = dist2.sqrt();
             let overlap = reach - dist;
+            let applied = touching & overlap.cmp_gt(F4::splat(0.0));
             let n = d.scale(F4::splat(1.0) / dist);
             let half = F4::splat(0.5);
             let arm_i = ai - half * overlap;
@@ -275,76 +266,88 @@ impl PairPass<'_> {
             let kin = Kinematics4 {
                 normal: n,
                 overlap,
-                delta_star: F4::new(ds),
+                delta_star: F4::new(g.map(|g| self.d_eff[g])) * F4::splat(self.ds_per_d),
                 relative_velocity,
             };
+            let history = g.map(|g| s_block[g - base]);
             let mut state = State4 {
                 delta_max: F4::new(history.map(|s| s.delta_max)),
                 xi: V3x4::from_lanes(&history.map(|s| s.xi)),
             };
             let out = self.law.evaluate4(&kin, &mut state, self.dt);
-            let (force, n_cross_ft) = (out.force.to_lanes(), out.n_cross_ft.to_lanes());
-            let (normal_force, overlap) = (out.normal_force.to_array(), overlap.to_array());
-            let (delta_max, xi) = (state.delta_max.to_array(), state.xi.to_lanes());
-            for l in 0..count {
-                let g = g0 + l;
-                let k = g - base;
-                let pair = pairs[g];
-                let touches = touching & (1 << l) != 0;
-                let mut reaction = None;
-                let o = if !touches {
-                    s_block[k] = ContactState::default();
-                    PairForce {
-                        overlap: overlap[l],
-                        ..PairForce::default()
-                    }
-                } else {
-                    s_block[k] = ContactState {
-                        delta_max: delta_max[l],
-                        xi: xi[l],
-                    };
-                    PairForce {
+
+            // History: the law's update where touching, a fresh start elsewhere.
+            let delta_max = (state.delta_max & touching).to_array();
+            let xi_new = state.xi.masked(touching).split();
+            // Contributions, zero where nothing acts: adding a zero leaves a sum's bits
+            // alone (no sum of forces is ever −0), so the lanes need no branch.
+            let f_i = out.force.masked(applied);
+            let ncf = out.n_cross_ft.masked(applied);
+            let (t_i, t_j) = (ncf.scale(arm_i), ncf.scale(arm_j));
+            // The reaction on j, back from i's frame to j's: R(−kΘ).
+            let (r_f, r_t) = if periodic {
+                let back = self.rotations(pair.map(|p| -p.image));
+                (-back.apply(f_i), -back.apply(t_j))
+            } else {
+                (-f_i, -t_j)
+            };
+            let (f_i, t_i, r_f, r_t) = (f_i.split(), t_i.split(), r_f.split(), r_t.split());
+            if let Some(records) = o_block.as_deref_mut() {
+                let force = out.force.masked(touching).to_lanes();
+                let n_cross_ft = out.n_cross_ft.masked(touching).to_lanes();
+                let normal_force = (out.normal_force & touching).to_array();
+                let overlap = overlap.to_array();
+                for l in 0..count {
+                    records[g0 + l - base] = PairForce {
                         force: force[l],
                         n_cross_ft: n_cross_ft[l],
                         normal_force: normal_force[l],
                         overlap: overlap[l],
-                    }
-                };
-                if let Some(records) = o_block.as_deref_mut() {
-                    records[k] = o;
-                }
-                if touches && o.overlap > 0.0 {
-                    let q = pair.i as usize - lo;
-                    fc[q] += o.force;
-                    tc[q] -= (bi[l].3 - 0.5 * o.overlap) * o.n_cross_ft;
-                    let arm_j = bj[l].3 - 0.5 * o.overlap;
-                    reaction = Some(match pair.image {
-                        0 => Reaction {
-                            force: -o.force,
-                            torque: -(arm_j * o.n_cross_ft),
-                        },
-                        image => {
-                            // Back from i's frame to j's: R(−kΘ).
-                            let back = cell.image(-image);
-                            Reaction {
-                                force: -back.apply(o.force),
-                                torque: -back.apply(arm_j * o.n_cross_ft),
-                            }
-                        }
-                    });
-                }
-                match (self.second_slot[g], reaction) {
-                    // The partner is in this block: hand the reaction over at once.
-                    (IN_BLOCK, Some(r)) => {
-                        let q = pair.j as usize - lo;
-                        fc[q] += r.force;
-                        tc[q] += r.torque;
-                    }
-                    (IN_BLOCK, None) => {}
-                    // Every slot is written, with zero where nothing touches.
-                    (slot, r) => self.slots.write(slot as usize, r.unwrap_or_default()),
+                    };
                 }
             }
+            // Hand out, pair by pair in list order: history, own force, reaction.
+            let mut hand_out = |l: usize| {
+                let k = g0 + l - base;
+                s_block[k] = ContactState {
+                    delta_max: delta_max[l],
+                    xi: xi_new.get(l),
+                };
+                let q = i[l] - lo;
+                fc[q] += f_i.get(l);
+                tc[q] -= t_i.get(l);
+                match self.second_slot[g0 + l] {
+                    // The partner is in this block: hand the reaction over at once.
+                    IN_BLOCK => {
+                        let q = j[l] - lo;
+                        fc[q] += r_f.get(l);
+                        tc[q] += r_t.get(l);
+                    }
+                    // Every slot is written, with zero where nothing touches.
+                    slot => self.slots.write(
+                        slot as usize,
+                        Reaction {
+                            force: r_f.get(l),
+                            torque: r_t.get(l),
+                        },
+                    ),
+                }
+            };
+            if count == LANES {
+                (0..LANES).for_each(&mut hand_out);
+            } else {
+                (0..count).for_each(&mut hand_out);
+            }
+        }
+    }
+
+    /// The rotations R(kΘ) of four image numbers, in lanes.
+    #[inline(always)]
+    fn rotations(&self, images: [i8; LANES]) -> ZRotation4 {
+        let rot = images.map(|k| self.cell.image(k));
+        ZRotation4 {
+            cos: F4::new(rot.map(|r| r.cos)),
+            sin: F4::new(rot.map(|r| r.sin)),
         }
     }
 }

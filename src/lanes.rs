@@ -39,6 +39,22 @@ impl V3x4 {
         }
     }
 
+    /// `v[idx[l]]` in lane l.
+    #[inline(always)]
+    pub fn gather(v: &[DVec3], idx: &[usize; LANES]) -> Self {
+        Self::from_lanes(&idx.map(|k| v[k]))
+    }
+
+    /// The components as arrays, to read lane by lane ([`Split::get`]).
+    #[inline(always)]
+    pub fn split(self) -> Split {
+        Split {
+            x: self.x.to_array(),
+            y: self.y.to_array(),
+            z: self.z.to_array(),
+        }
+    }
+
     /// The four vectors, lane by lane.
     #[inline(always)]
     pub fn to_lanes(self) -> [DVec3; LANES] {
@@ -72,13 +88,14 @@ impl V3x4 {
         }
     }
 
-    /// Every component divided by the lane's scalar `s`.
+    /// The vector in the lanes where `mask` is set, +0 elsewhere: `select` with zero,
+    /// in one AND per component instead of a blend.
     #[inline(always)]
-    pub fn over(self, s: F4) -> Self {
+    pub fn masked(self, mask: F4) -> Self {
         Self {
-            x: self.x / s,
-            y: self.y / s,
-            z: self.z / s,
+            x: self.x & mask,
+            y: self.y & mask,
+            z: self.z & mask,
         }
     }
 
@@ -89,6 +106,48 @@ impl V3x4 {
             x: mask.blend(t.x, f.x),
             y: mask.blend(t.y, f.y),
             z: mask.blend(t.z, f.z),
+        }
+    }
+}
+
+/// The components of a [`V3x4`] as arrays. Reading a lane assembles its vector from
+/// three 8-byte loads: a `[DVec3; 4]` built in memory from the registers would be read
+/// back with loads that straddle its stores, which stalls store forwarding.
+#[derive(Clone, Copy, Debug)]
+pub struct Split {
+    x: [f64; LANES],
+    y: [f64; LANES],
+    z: [f64; LANES],
+}
+
+impl Split {
+    #[inline(always)]
+    pub fn get(&self, l: usize) -> DVec3 {
+        DVec3::new(self.x[l], self.y[l], self.z[l])
+    }
+}
+
+/// `s[idx[l]]` in lane l.
+#[inline(always)]
+pub fn gather(s: &[f64], idx: &[usize; LANES]) -> F4 {
+    F4::new(idx.map(|k| s[k]))
+}
+
+/// A rotation about z per lane, (cos, sin), as `geometry::ZRotation`.
+#[derive(Clone, Copy, Debug)]
+pub struct ZRotation4 {
+    pub cos: F4,
+    pub sin: F4,
+}
+
+impl ZRotation4 {
+    /// As `ZRotation::apply`, lane by lane: (c·x − s·y, s·x + c·y, z).
+    #[inline(always)]
+    pub fn apply(&self, v: V3x4) -> V3x4 {
+        V3x4 {
+            x: self.cos * v.x - self.sin * v.y,
+            y: self.sin * v.x + self.cos * v.y,
+            z: v.z,
         }
     }
 }
