@@ -50,7 +50,9 @@ impl V3x4 {
     pub fn split(self) -> Split {
         Split {
             x: self.x.to_array(),
+            _x: [0.0; LANES],
             y: self.y.to_array(),
+            _y: [0.0; LANES],
             z: self.z.to_array(),
         }
     }
@@ -114,9 +116,12 @@ impl V3x4 {
 /// three 8-byte loads: a `[DVec3; 4]` built in memory from the registers would be read
 /// back with loads that straddle its stores, which stalls store forwarding.
 #[derive(Clone, Copy, Debug)]
+#[repr(C, align(64))]
 pub struct Split {
     x: [f64; LANES],
+    _x: [f64; LANES],
     y: [f64; LANES],
+    _y: [f64; LANES],
     z: [f64; LANES],
 }
 
