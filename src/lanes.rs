@@ -1,9 +1,10 @@
 //! Four contacts at once: `f64x4` lanes (the `wide` crate) and 3-vectors of them.
 //!
-//! The pair kernel is bound by the latency of its chain of square roots and divisions, not
-//! by arithmetic: four independent contacts in the lanes of one instruction stream keep
-//! four chains in flight. Every operation here is the IEEE operation of the scalar code
-//! (`glam::DVec3`) in the same order, so a lane gives the same bits as the scalar path.
+//! Each contact is one long chain of square roots and divisions: four independent contacts
+//! in the lanes of one instruction stream keep four chains in flight. Built for the host
+//! CPU (`.cargo/config.toml`), an `f64x4` is one 256-bit register. Every operation here is
+//! the IEEE operation of the scalar code (`glam::DVec3`) in the same order, so a lane gives
+//! the same bits as the scalar path, on any CPU.
 
 use glam::DVec3;
 use wide::f64x4;
