@@ -161,11 +161,7 @@ fn wall_forces(
     // Most particles touch no wall: one square root decides that for all three.
     let r = x.truncate().length();
     if x.z >= a && r - cell.inner_radius >= a && cell.outer_radius - r >= a {
-        // Read before writing: the history is nearly always clear already, and a write
-        // would dirty 96 bytes of every particle in every step.
-        if *states != [ContactState::default(); 3] {
-            *states = [ContactState::default(); 3];
-        }
+        *states = [ContactState::default(); 3];
         return (force, torque);
     }
     let delta_star = law.delta_star(2.0 * a);

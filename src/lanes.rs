@@ -115,7 +115,9 @@ impl V3x4 {
 
 /// The components of a [`V3x4`] as arrays. Reading a lane assembles its vector from
 /// three 8-byte loads: a `[DVec3; 4]` built in memory from the registers would be read
-/// back with loads that straddle its stores, which stalls store forwarding.
+/// back with loads that straddle its stores, which stalls store forwarding. The arrays lie
+/// 64 bytes apart: closer, LLVM merges the three loads into one masked 512-bit load across
+/// them (on AVX-512 hosts), which stalls the same way.
 #[derive(Clone, Copy, Debug)]
 #[repr(C, align(64))]
 pub struct Split {
@@ -197,6 +199,7 @@ impl std::ops::Sub for V3x4 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use wide::CmpGt;
 
     fn lanes(seed: f64) -> [DVec3; LANES] {
         std::array::from_fn(|l| {
@@ -221,6 +224,27 @@ mod tests {
             assert_eq!(negated[l], -a[l]);
         }
         assert_eq!(neg_zero_bits(), (-0.0f64).to_bits());
+    }
+
+    #[test]
+    fn masks_splits_and_rotations_give_the_bits_of_glam() {
+        let a = lanes(0.7);
+        let va = V3x4::from_lanes(&a);
+        let mask = F4::new([1.0, 0.0, 3.0, 0.0]).cmp_gt(F4::splat(0.5));
+        let (masked, split) = (va.masked(mask).to_lanes(), va.split());
+        let angles = [0.3, -0.3, 0.0, 2.0];
+        let rot = angles.map(crate::geometry::ZRotation::new);
+        let rot4 = ZRotation4 {
+            cos: F4::new(rot.map(|r| r.cos)),
+            sin: F4::new(rot.map(|r| r.sin)),
+        };
+        let turned = rot4.apply(va).to_lanes();
+        for l in 0..LANES {
+            let want = if l % 2 == 0 { a[l] } else { DVec3::ZERO };
+            assert_eq!(masked[l], want);
+            assert_eq!(split.get(l), a[l]);
+            assert_eq!(turned[l], rot[l].apply(a[l]));
+        }
     }
 
     fn neg_zero_bits() -> u64 {
