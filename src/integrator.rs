@@ -52,7 +52,7 @@ impl<'a> Drift<'a> {
     /// glued particle rotates rigidly by `turn` with v = Ω ẑ × x, ω = Ω ẑ. Returns its
     /// squared displacement from the reference.
     #[allow(clippy::too_many_arguments)]
-    #[inline]
+    #[inline(always)]
     pub fn particle(
         &self,
         p: usize,
