@@ -240,7 +240,7 @@ impl PairPass<'_> {
             let (ai, aj) = (lanes::gather(radius, &i), lanes::gather(radius, &j));
             // Partners across the periodic plane, rotated into i's frame, R(kΘ). Few
             // groups have one, so this branch is predictable; within such a group the
-            // other lanes turn by the identity, which keeps their bits.
+            // other lanes turn by the identity (c = 1, s = 0), which leaves them unchanged.
             let periodic = pair.iter().any(|p| p.image != 0);
             if periodic {
                 let rot = self.rotations(pair.map(|p| p.image));
@@ -329,6 +329,7 @@ impl PairPass<'_> {
                     ),
                 }
             };
+            // Full groups with a constant trip count, which the compiler unrolls.
             if count == LANES {
                 (0..LANES).for_each(&mut hand_out);
             } else {
