@@ -77,9 +77,10 @@ pub const IN_BLOCK: u32 = u32::MAX;
 /// sums keep their order for any number of threads. Larger blocks keep more pairs inside
 /// one block (36 % at 64 particles, 55 % at 256, 70 % at 1024 in a Morton-numbered bed),
 /// whose reactions then skip the slot array: 16 blocks instead of 32 gave +3-10 % on two
-/// threads at 10 999 particles. Below 4096 particles about 32 blocks: a block of ~100
-/// particles is done in about the time a thread takes to wake, and with 11 blocks instead
-/// of 22 the `teaching` bed ran 40 % slower on two threads (docs/performance.md).
+/// threads at 10 999 particles. Below 4096 particles about 32 blocks: with 11 blocks
+/// instead of 22 the `teaching` bed ran 40 % slower on two threads (docs/performance.md),
+/// presumably because a block of ~100 particles is done before a woken thread arrives
+/// (not measured).
 pub fn block_size(n: usize) -> usize {
     let per_block = if n >= 4096 { n / 16 } else { n / 32 };
     per_block.clamp(64, 1024).next_power_of_two().min(1024)
