@@ -7,9 +7,8 @@
 
 use glam::DVec3;
 use serde::{Deserialize, Serialize};
-use wide::{CmpGe, CmpGt, CmpLt};
 
-use crate::lanes::{F4, V3x4};
+use crate::lanes::{Lanes, V3Lanes};
 
 /// Material parameters of one contact law, in SI units, after any preset scaling.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -45,6 +44,115 @@ impl ContactState {
     /// True while the contact carries history worth keeping across a neighbour-list rebuild.
     pub fn is_active(&self) -> bool {
         self.delta_max > 0.0 || self.xi != DVec3::ZERO
+    }
+}
+
+/// The histories of many contacts (a neighbour list's pairs) as columns: the lanes of the
+/// pair pass load and store the histories of consecutive pairs with a few vector moves
+/// instead of gathering them field by field.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct ContactStates {
+    /// δmax of each contact [m].
+    delta_max: Vec<f64>,
+    /// ξ of each contact, component by component [m].
+    xi: [Vec<f64>; 3],
+}
+
+impl ContactStates {
+    /// `len` fresh contacts.
+    pub fn new(len: usize) -> Self {
+        Self {
+            delta_max: vec![0.0; len],
+            xi: std::array::from_fn(|_| vec![0.0; len]),
+        }
+    }
+
+    pub fn len(&self) -> usize {
+        self.delta_max.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.delta_max.is_empty()
+    }
+
+    pub fn get(&self, k: usize) -> ContactState {
+        ContactState {
+            delta_max: self.delta_max[k],
+            xi: DVec3::new(self.xi[0][k], self.xi[1][k], self.xi[2][k]),
+        }
+    }
+
+    pub fn set(&mut self, k: usize, s: ContactState) {
+        self.delta_max[k] = s.delta_max;
+        for (c, x) in self.xi.iter_mut().zip(s.xi.to_array()) {
+            c[k] = x;
+        }
+    }
+
+    pub fn iter(&self) -> impl Iterator<Item = ContactState> + '_ {
+        (0..self.len()).map(|k| self.get(k))
+    }
+
+    /// Bytes held (for memory accounting).
+    pub fn bytes(&self) -> usize {
+        4 * self.len() * std::mem::size_of::<f64>()
+    }
+
+    /// All columns, borrowed mutably as one view.
+    pub fn view_mut(&mut self) -> ContactStatesMut<'_> {
+        let [x, y, z] = &mut self.xi;
+        ContactStatesMut {
+            delta_max: &mut self.delta_max,
+            xi: [x, y, z],
+        }
+    }
+}
+
+/// A mutable range of [`ContactStates`], to be split among tasks.
+pub struct ContactStatesMut<'a> {
+    delta_max: &'a mut [f64],
+    xi: [&'a mut [f64]; 3],
+}
+
+impl<'a> ContactStatesMut<'a> {
+    /// The first `mid` contacts and the rest.
+    pub fn split_at_mut(self, mid: usize) -> (Self, Self) {
+        let (d0, d1) = self.delta_max.split_at_mut(mid);
+        let [x, y, z] = self.xi.map(|c| c.split_at_mut(mid));
+        (
+            Self {
+                delta_max: d0,
+                xi: [x.0, y.0, z.0],
+            },
+            Self {
+                delta_max: d1,
+                xi: [x.1, y.1, z.1],
+            },
+        )
+    }
+
+    /// Contacts `k..k + count` in the first `count` lanes (fresh ones in the others).
+    #[inline(always)]
+    pub fn load_lanes(&self, k: usize, count: usize) -> StateLanes {
+        let [x, y, z] = &self.xi;
+        StateLanes {
+            delta_max: Lanes::load(&self.delta_max[k..], count),
+            xi: V3Lanes {
+                x: Lanes::load(&x[k..], count),
+                y: Lanes::load(&y[k..], count),
+                z: Lanes::load(&z[k..], count),
+            },
+        }
+    }
+
+    /// Writes the first `count` lanes of `s` to contacts `k..k + count`.
+    #[inline(always)]
+    pub fn store_lanes(&mut self, k: usize, count: usize, s: &StateLanes) {
+        let [x, y, z] = &mut self.xi;
+        s.delta_max.store(&mut self.delta_max[k..], count);
+        s.xi.x.store(&mut x[k..], count);
+        s.xi.y.store(&mut y[k..], count);
+        s.xi.z.store(&mut z[k..], count);
     }
 }
 
@@ -213,39 +321,48 @@ impl ContactLaw {
     }
 }
 
-/// [`ContactKinematics`] of four contacts, one per lane.
+/// [`ContactKinematics`] of [`LANES`](crate::lanes::LANES) contacts, one per lane.
 #[derive(Clone, Copy, Debug)]
-pub struct Kinematics4 {
-    pub normal: V3x4,
-    pub overlap: F4,
-    pub delta_star: F4,
-    pub relative_velocity: V3x4,
+pub struct KinematicsLanes {
+    pub normal: V3Lanes,
+    pub overlap: Lanes,
+    pub delta_star: Lanes,
+    pub relative_velocity: V3Lanes,
 }
 
-/// [`ContactState`] of four contacts, one per lane.
+/// [`ContactState`] of [`LANES`](crate::lanes::LANES) contacts, one per lane.
 #[derive(Clone, Copy, Debug, Default)]
-pub struct State4 {
-    pub delta_max: F4,
-    pub xi: V3x4,
+pub struct StateLanes {
+    pub delta_max: Lanes,
+    pub xi: V3Lanes,
 }
 
-/// [`ContactForce`] of four contacts, one per lane.
+/// [`ContactForce`] of [`LANES`](crate::lanes::LANES) contacts, one per lane.
 #[derive(Clone, Copy, Debug)]
-pub struct Force4 {
-    pub force: V3x4,
-    pub n_cross_ft: V3x4,
-    pub normal_force: F4,
+pub struct ForceLanes {
+    pub force: V3Lanes,
+    pub n_cross_ft: V3Lanes,
+    pub normal_force: Lanes,
 }
 
 impl ContactLaw {
-    /// [`Self::evaluate`] for four contacts at once: every branch is computed and the lane's
+    /// [`Self::evaluate`] for [`LANES`](crate::lanes::LANES) contacts at once: every branch is computed and the lane's
     /// own one selected, with the scalar code's operations in its order, so each lane
     /// gives exactly the scalar result (tested bit for bit).
     #[inline(always)]
-    pub fn evaluate4(&self, k: &Kinematics4, state: &mut State4, dt: f64) -> Force4 {
+    pub fn evaluate_lanes(
+        &self,
+        k: &KinematicsLanes,
+        state: &mut StateLanes,
+        dt: f64,
+    ) -> ForceLanes {
         let n = k.normal;
         let (overlap, ds) = (k.overlap, k.delta_star);
-        let (k1, kp, kc) = (F4::splat(self.k1), F4::splat(self.kp), F4::splat(self.kc));
+        let (k1, kp, kc) = (
+            Lanes::splat(self.k1),
+            Lanes::splat(self.kp),
+            Lanes::splat(self.kc),
+        );
 
         // hysteretic_force
         let mut dm = overlap
@@ -253,38 +370,38 @@ impl ContactLaw {
             .blend(overlap.min(ds), state.delta_max);
         let k2 = dm.cmp_ge(ds).blend(
             kp,
-            k1 + F4::splat(self.kp - self.k1) * (dm * (F4::splat(1.0) / ds)),
+            k1 + Lanes::splat(self.kp - self.k1) * (dm * (Lanes::splat(1.0) / ds)),
         );
         let force = k2 * overlap - (k2 - k1) * dm;
-        let adhesive_limit = F4::splat(-self.kc) * overlap;
+        let adhesive_limit = Lanes::splat(-self.kc) * overlap;
         let adhesive = force.cmp_lt(adhesive_limit);
         dm = adhesive.blend((k2 + kc) / (k2 - k1) * overlap, dm);
         let f_hys = adhesive.blend(adhesive_limit, force);
         state.delta_max = dm;
 
         let v_n = k.relative_velocity.dot(n);
-        let f_n = f_hys - F4::splat(self.gamma_n) * v_n;
+        let f_n = f_hys - Lanes::splat(self.gamma_n) * v_n;
         let v_t = k.relative_velocity - n.scale(v_n);
         let mut xi = state.xi;
         xi = xi - n.scale(xi.dot(n));
-        xi = xi + v_t.scale(F4::splat(dt));
-        let gamma_t = F4::splat(self.gamma_t);
-        let mut f_t = xi.scale(F4::splat(-self.kt)) - v_t.scale(gamma_t);
-        let limit = F4::splat(self.mu) * (f_hys + kc * overlap).max(F4::splat(0.0));
+        xi = xi + v_t.scale(Lanes::splat(dt));
+        let gamma_t = Lanes::splat(self.gamma_t);
+        let mut f_t = xi.scale(Lanes::splat(-self.kt)) - v_t.scale(gamma_t);
+        let limit = Lanes::splat(self.mu) * (f_hys + kc * overlap).max(Lanes::splat(0.0));
         let f_t_len2 = f_t.dot(f_t);
         let sliding = f_t_len2.cmp_gt(limit * limit);
         // Always computed, then selected: whether any lane slides is data-dependent and
         // mispredicts often, which costs more than the square root and division.
         let slid = f_t.scale(limit / f_t_len2.sqrt());
         let slid_xi = if self.kt > 0.0 {
-            (-(slid + v_t.scale(gamma_t))).scale(F4::splat(1.0 / self.kt))
+            (-(slid + v_t.scale(gamma_t))).scale(Lanes::splat(1.0 / self.kt))
         } else {
-            V3x4::default()
+            V3Lanes::default()
         };
-        f_t = V3x4::select(sliding, slid, f_t);
-        xi = V3x4::select(sliding, slid_xi, xi);
+        f_t = V3Lanes::select(sliding, slid, f_t);
+        xi = V3Lanes::select(sliding, slid_xi, xi);
         state.xi = xi;
-        Force4 {
+        ForceLanes {
             force: n.scale(f_n) + f_t,
             n_cross_ft: n.cross(f_t),
             normal_force: f_hys,
@@ -522,10 +639,10 @@ mod tests {
     }
 
     /// Every branch of the law (loading, unloading, adhesive limit, limit branch, sticking,
-    /// sliding) in random lanes: the four-lane law gives the scalar law's bits.
+    /// sliding) in random lanes: the law in lanes gives the scalar law's bits.
     #[test]
-    fn four_lanes_give_the_scalar_bits() {
-        use crate::lanes::{LANES, V3x4};
+    fn lanes_give_the_scalar_bits() {
+        use crate::lanes::{LANES, V3Lanes};
         use rand::{Rng, SeedableRng};
         let law = ContactLaw {
             mu: 0.5,
@@ -558,22 +675,22 @@ mod tests {
                 };
             }
             let kin = kin.map(Option::unwrap);
-            let k4 = Kinematics4 {
-                normal: V3x4::from_lanes(&kin.map(|k| k.normal)),
-                overlap: F4::new(kin.map(|k| k.overlap)),
-                delta_star: F4::new(kin.map(|k| k.delta_star)),
-                relative_velocity: V3x4::from_lanes(&kin.map(|k| k.relative_velocity)),
+            let kin_lanes = KinematicsLanes {
+                normal: V3Lanes::from_lanes(&kin.map(|k| k.normal)),
+                overlap: Lanes::new(kin.map(|k| k.overlap)),
+                delta_star: Lanes::new(kin.map(|k| k.delta_star)),
+                relative_velocity: V3Lanes::from_lanes(&kin.map(|k| k.relative_velocity)),
             };
-            let mut s4 = State4 {
-                delta_max: F4::new(states.map(|s| s.delta_max)),
-                xi: V3x4::from_lanes(&states.map(|s| s.xi)),
+            let mut state_lanes = StateLanes {
+                delta_max: Lanes::new(states.map(|s| s.delta_max)),
+                xi: V3Lanes::from_lanes(&states.map(|s| s.xi)),
             };
-            let out = law.evaluate4(&k4, &mut s4, 1e-5);
+            let out = law.evaluate_lanes(&kin_lanes, &mut state_lanes, 1e-5);
             let (force, torque) = (out.force.to_lanes(), out.n_cross_ft.to_lanes());
             let (normal, dm, xi) = (
                 out.normal_force.to_array(),
-                s4.delta_max.to_array(),
-                s4.xi.to_lanes(),
+                state_lanes.delta_max.to_array(),
+                state_lanes.xi.to_lanes(),
             );
             for l in 0..LANES {
                 let mut state = states[l];

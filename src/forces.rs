@@ -8,13 +8,14 @@
 use glam::DVec3;
 use rayon::prelude::*;
 
-use crate::contact::{ContactKinematics, ContactLaw, ContactState, Kinematics4, State4};
+use crate::contact::{
+    ContactKinematics, ContactLaw, ContactState, ContactStatesMut, KinematicsLanes,
+};
 use crate::geometry::{Cell, Wall};
 use crate::integrator::{Drift, half_kick};
-use crate::lanes::{self, F4, LANES, V3x4, ZRotation4};
+use crate::lanes::{self, LANES, Lanes, Mask, RotationLanes, V3Lanes};
 use crate::neighbor::{IN_BLOCK, NeighborList, Pair, PairPassView};
 use crate::particles::{Kind, Particles};
-use wide::{CmpGt, CmpLt};
 
 /// What one pair contributes, in the frame of particle i. Kept small (64 bytes): it is
 /// written and read once per pair and step.
@@ -212,7 +213,7 @@ impl PairPass<'_> {
         lo: usize,
         fc: &mut [DVec3],
         tc: &mut [DVec3],
-        s_block: &mut [ContactState],
+        mut s_block: ContactStatesMut,
         mut o_block: Option<&mut [PairForce]>,
     ) {
         let (pos, vel, ang_vel, radius) = self.bodies;
@@ -228,14 +229,14 @@ impl PairPass<'_> {
             let pair = g.map(|g| pairs[g]);
             let (i, j) = (pair.map(|p| p.i as usize), pair.map(|p| p.j as usize));
             let (xi, vi, wi) = (
-                V3x4::gather(pos, &i),
-                V3x4::gather(vel, &i),
-                V3x4::gather(ang_vel, &i),
+                V3Lanes::gather(pos, &i),
+                V3Lanes::gather(vel, &i),
+                V3Lanes::gather(ang_vel, &i),
             );
             let (mut xj, mut vj, mut wj) = (
-                V3x4::gather(pos, &j),
-                V3x4::gather(vel, &j),
-                V3x4::gather(ang_vel, &j),
+                V3Lanes::gather(pos, &j),
+                V3Lanes::gather(vel, &j),
+                V3Lanes::gather(ang_vel, &j),
             );
             let (ai, aj) = (lanes::gather(radius, &i), lanes::gather(radius, &j));
             // Partners across the periodic plane, rotated into i's frame, R(kΘ). Few
@@ -249,32 +250,27 @@ impl PairPass<'_> {
             let d = xi - xj;
             let dist2 = d.dot(d);
             let reach = ai + aj;
-            let valid = F4::new(std::array::from_fn(|l| l as f64)).cmp_lt(F4::splat(count as f64));
-            let touching = dist2.cmp_lt(reach * reach) & valid;
+            let touching = dist2.cmp_lt(reach * reach).and(Mask::first(count));
             let dist = dist2.sqrt();
             let overlap = reach - dist;
-            let applied = touching & overlap.cmp_gt(F4::splat(0.0));
-            let n = d.scale(F4::splat(1.0) / dist);
-            let half = F4::splat(0.5);
+            let applied = touching.and(overlap.cmp_gt(Lanes::splat(0.0)));
+            let n = d.scale(Lanes::splat(1.0) / dist);
+            let half = Lanes::splat(0.5);
             let arm_i = ai - half * overlap;
             let arm_j = aj - half * overlap;
             let relative_velocity = vi - wi.cross(n).scale(arm_i) - (vj + wj.cross(n).scale(arm_j));
-            let kin = Kinematics4 {
+            let kin = KinematicsLanes {
                 normal: n,
                 overlap,
-                delta_star: F4::new(g.map(|g| self.d_eff[g])) * F4::splat(self.ds_per_d),
+                delta_star: Lanes::load(&self.d_eff[g0..], count) * Lanes::splat(self.ds_per_d),
                 relative_velocity,
             };
-            let history = g.map(|g| s_block[g - base]);
-            let mut state = State4 {
-                delta_max: F4::new(history.map(|s| s.delta_max)),
-                xi: V3x4::from_lanes(&history.map(|s| s.xi)),
-            };
-            let out = self.law.evaluate4(&kin, &mut state, self.dt);
-
+            let mut state = s_block.load_lanes(g0 - base, count);
+            let out = self.law.evaluate_lanes(&kin, &mut state, self.dt);
             // History: the law's update where touching, a fresh start elsewhere.
-            let delta_max = (state.delta_max & touching).to_array();
-            let xi_new = state.xi.masked(touching).split();
+            state.delta_max = state.delta_max.masked(touching);
+            state.xi = state.xi.masked(touching);
+            s_block.store_lanes(g0 - base, count, &state);
             // Contributions, zero where nothing acts: adding a zero leaves a sum's bits
             // alone (no sum of forces is ever −0), so the lanes need no branch.
             let f_i = out.force.masked(applied);
@@ -291,7 +287,7 @@ impl PairPass<'_> {
             if let Some(records) = o_block.as_deref_mut() {
                 let force = out.force.masked(touching).to_lanes();
                 let n_cross_ft = out.n_cross_ft.masked(touching).to_lanes();
-                let normal_force = (out.normal_force & touching).to_array();
+                let normal_force = out.normal_force.masked(touching).to_array();
                 let overlap = overlap.to_array();
                 for l in 0..count {
                     records[g0 + l - base] = PairForce {
@@ -302,13 +298,8 @@ impl PairPass<'_> {
                     };
                 }
             }
-            // Hand out, pair by pair in list order: history, own force, reaction.
+            // Hand out, pair by pair in list order: own force, reaction.
             let mut hand_out = |l: usize| {
-                let k = g0 + l - base;
-                s_block[k] = ContactState {
-                    delta_max: delta_max[l],
-                    xi: xi_new.get(l),
-                };
                 let q = i[l] - lo;
                 fc[q] += f_i.get(l);
                 tc[q] -= t_i.get(l);
@@ -340,11 +331,11 @@ impl PairPass<'_> {
 
     /// The rotations R(kΘ) of four image numbers, in lanes.
     #[inline(always)]
-    fn rotations(&self, images: [i8; LANES]) -> ZRotation4 {
+    fn rotations(&self, images: [i8; LANES]) -> RotationLanes {
         let rot = images.map(|k| self.cell.image(k));
-        ZRotation4 {
-            cos: F4::new(rot.map(|r| r.cos)),
-            sin: F4::new(rot.map(|r| r.sin)),
+        RotationLanes {
+            cos: Lanes::new(rot.map(|r| r.cos)),
+            sin: Lanes::new(rot.map(|r| r.sin)),
         }
     }
 }
@@ -413,7 +404,7 @@ pub fn compute_forces(
         // Split the pair arrays at block boundaries, so that each block gets its own
         // mutable slices of history and records.
         let mut jobs = Vec::with_capacity(force.len().div_ceil(block));
-        let mut st: &mut [ContactState] = states;
+        let mut st = states;
         for (b, (fc, tc)) in force
             .chunks_mut(block)
             .zip(torque.chunks_mut(block))
@@ -422,7 +413,7 @@ pub fn compute_forces(
             let lo = b * block;
             let hi = lo + fc.len();
             let len = (first_start[hi] - first_start[lo]) as usize;
-            let (s_head, s_tail) = std::mem::take(&mut st).split_at_mut(len);
+            let (s_head, s_tail) = st.split_at_mut(len);
             st = s_tail;
             let o_head = records.as_mut().map(|r| {
                 let (head, tail) = std::mem::take(r).split_at_mut(len);
@@ -524,11 +515,12 @@ mod tests {
         };
         let mut list = NeighborList::build(&p, &cell, 1e-4, None, &vec![0; p.len()]);
         let ds_per_d = law.delta_star_per_diameter();
-        for (k, s) in list.states.iter_mut().enumerate() {
-            *s = ContactState {
+        for k in 0..list.pairs.len() {
+            let s = ContactState {
                 delta_max: list.d_eff[k] * ds_per_d * rng.random_range(0.0..1.0),
                 xi: 1e-5 * v(&mut rng),
             };
+            list.states.set(k, s);
         }
         let before = list.states.clone();
         let env = Environment {
@@ -554,7 +546,7 @@ mod tests {
         let (mut touching, mut periodic) = (0, 0);
         for (k, pair) in list.pairs.iter().enumerate() {
             let i = pair.i as usize;
-            let mut state = before[k];
+            let mut state = before.get(k);
             let want = pair_force(
                 (p.pos[i], p.vel[i], p.ang_vel[i], p.radius[i]),
                 bodies,
@@ -566,7 +558,7 @@ mod tests {
                 1e-5,
             );
             assert_eq!(out[k], want, "pair {k}: {pair:?}");
-            assert_eq!(list.states[k], state, "pair {k}: {pair:?}");
+            assert_eq!(list.states.get(k), state, "pair {k}: {pair:?}");
             touching += (want.overlap > 0.0) as usize;
             periodic += (want.overlap > 0.0 && pair.image != 0) as usize;
         }

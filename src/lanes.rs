@@ -1,42 +1,341 @@
-//! Four contacts at once: `f64x4` lanes (the `wide` crate) and 3-vectors of them.
+//! Eight contacts at once: f64 lanes, masks over them, and 3-vectors of lanes.
 //!
-//! Each contact is one long chain of square roots and divisions: four independent contacts
-//! in the lanes of one instruction stream keep four chains in flight. Built for the host
-//! CPU (`.cargo/config.toml`), an `f64x4` is one 256-bit register. Every operation here is
-//! the IEEE operation of the scalar code (`glam::DVec3`) in the same order, so a lane gives
-//! the same bits as the scalar path, on any CPU.
+//! Each contact is one long chain of square roots and divisions: independent contacts in
+//! the lanes of one instruction stream keep several chains in flight. On a host with
+//! AVX-512 (the build targets the host CPU, `.cargo/config.toml`) a [`Lanes`] is one
+//! 512-bit register and a [`Mask`] one mask register; elsewhere both are two `wide::f64x4`.
+//! Every operation here is the IEEE operation of the scalar code (`glam::DVec3`) in the
+//! same order, so a lane gives the same bits as the scalar path, on any CPU.
 
 use glam::DVec3;
-use wide::f64x4;
+
+pub use imp::{Lanes, Mask};
 
 /// Contacts evaluated together.
-pub const LANES: usize = 4;
+pub const LANES: usize = 8;
 
-/// Four f64 lanes.
-pub type F4 = f64x4;
+#[cfg(all(target_arch = "x86_64", target_feature = "avx512f"))]
+mod imp {
+    use std::arch::x86_64::*;
 
-/// −x by flipping the sign bit (`wide`'s `Neg` computes 0 − x, which loses −0).
+    use super::LANES;
+
+    /// An AVX-512F intrinsic. SAFETY: this module is compiled only where the whole build
+    /// targets AVX-512F (`cfg(target_feature)`), so the instructions exist.
+    macro_rules! avx {
+        ($e:expr) => {
+            unsafe { $e }
+        };
+    }
+
+    /// Eight f64 lanes, one AVX-512 register.
+    #[derive(Clone, Copy)]
+    #[repr(transparent)]
+    pub struct Lanes(__m512d);
+
+    /// One flag per lane, one AVX-512 mask register.
+    #[derive(Clone, Copy, Debug, PartialEq)]
+    pub struct Mask(__mmask8);
+
+    impl Lanes {
+        #[inline(always)]
+        pub fn new(v: [f64; LANES]) -> Self {
+            // SAFETY: both are 64 bytes of plain f64s, in lane order.
+            Self(unsafe { std::mem::transmute::<[f64; LANES], __m512d>(v) })
+        }
+
+        #[inline(always)]
+        pub fn splat(x: f64) -> Self {
+            Self(avx!(_mm512_set1_pd(x)))
+        }
+
+        #[inline(always)]
+        pub fn to_array(self) -> [f64; LANES] {
+            // SAFETY: as in `new`.
+            unsafe { std::mem::transmute::<__m512d, [f64; LANES]>(self.0) }
+        }
+
+        #[inline(always)]
+        pub fn sqrt(self) -> Self {
+            Self(avx!(_mm512_sqrt_pd(self.0)))
+        }
+
+        /// As `f64::min` wherever `o` is not NaN (the instruction returns `o` if either
+        /// is NaN; `f64::min` returns the other one).
+        #[inline(always)]
+        pub fn min(self, o: Self) -> Self {
+            Self(avx!(_mm512_min_pd(self.0, o.0)))
+        }
+
+        /// As `f64::max` wherever `o` is not NaN (see [`Self::min`]).
+        #[inline(always)]
+        pub fn max(self, o: Self) -> Self {
+            Self(avx!(_mm512_max_pd(self.0, o.0)))
+        }
+
+        #[inline(always)]
+        pub fn cmp_lt(self, o: Self) -> Mask {
+            Mask(avx!(_mm512_cmp_pd_mask::<_CMP_LT_OQ>(self.0, o.0)))
+        }
+
+        #[inline(always)]
+        pub fn cmp_gt(self, o: Self) -> Mask {
+            Mask(avx!(_mm512_cmp_pd_mask::<_CMP_GT_OQ>(self.0, o.0)))
+        }
+
+        #[inline(always)]
+        pub fn cmp_ge(self, o: Self) -> Mask {
+            Mask(avx!(_mm512_cmp_pd_mask::<_CMP_GE_OQ>(self.0, o.0)))
+        }
+
+        /// The value where `mask` is set, +0 elsewhere.
+        #[inline(always)]
+        pub fn masked(self, mask: Mask) -> Self {
+            Self(avx!(_mm512_maskz_mov_pd(mask.0, self.0)))
+        }
+
+        /// `s[l]` in the first `count` lanes, +0 in the others: one masked load.
+        #[inline(always)]
+        pub fn load(s: &[f64], count: usize) -> Self {
+            assert!(count <= s.len().min(LANES));
+            // SAFETY: the mask covers `count` elements, all in `s` (checked); masked-off
+            // lanes are not read.
+            Self(avx!(_mm512_maskz_loadu_pd(
+                Mask::first(count).0,
+                s.as_ptr()
+            )))
+        }
+
+        /// Writes the first `count` lanes to `s[..count]`: one masked store.
+        #[inline(always)]
+        pub fn store(self, s: &mut [f64], count: usize) {
+            assert!(count <= s.len().min(LANES));
+            // SAFETY: as in `load`; masked-off lanes are not written.
+            avx!(_mm512_mask_storeu_pd(
+                s.as_mut_ptr(),
+                Mask::first(count).0,
+                self.0
+            ))
+        }
+    }
+
+    impl Mask {
+        /// The first `count` lanes.
+        #[inline(always)]
+        pub fn first(count: usize) -> Self {
+            Self(((1u16 << count.min(LANES)) - 1) as u8)
+        }
+
+        /// `t` in the lanes where the mask is set, `f` elsewhere.
+        #[inline(always)]
+        pub fn blend(self, t: Lanes, f: Lanes) -> Lanes {
+            Lanes(avx!(_mm512_mask_blend_pd(self.0, f.0, t.0)))
+        }
+
+        #[inline(always)]
+        pub fn and(self, o: Self) -> Self {
+            Self(self.0 & o.0)
+        }
+    }
+
+    macro_rules! binary {
+        ($trait:ident, $method:ident, $intrinsic:ident) => {
+            impl std::ops::$trait for Lanes {
+                type Output = Self;
+                #[inline(always)]
+                fn $method(self, o: Self) -> Self {
+                    Self(avx!($intrinsic(self.0, o.0)))
+                }
+            }
+        };
+    }
+    /// −x by flipping the sign bit, as the scalar `-x` (0 − x would lose −0).
+    impl std::ops::Neg for Lanes {
+        type Output = Self;
+        #[inline(always)]
+        fn neg(self) -> Self {
+            Self(avx!(_mm512_castsi512_pd(_mm512_xor_si512(
+                _mm512_castpd_si512(self.0),
+                _mm512_set1_epi64(i64::MIN),
+            ))))
+        }
+    }
+
+    binary!(Add, add, _mm512_add_pd);
+    binary!(Sub, sub, _mm512_sub_pd);
+    binary!(Mul, mul, _mm512_mul_pd);
+    binary!(Div, div, _mm512_div_pd);
+}
+
+#[cfg(not(all(target_arch = "x86_64", target_feature = "avx512f")))]
+mod imp {
+    use wide::{CmpGe, CmpGt, CmpLt, f64x4};
+
+    use super::LANES;
+
+    /// Eight f64 lanes, two `f64x4` (low lanes first).
+    #[derive(Clone, Copy)]
+    pub struct Lanes([f64x4; 2]);
+
+    /// One flag per lane: all bits set or clear, as `f64x4` comparisons give.
+    #[derive(Clone, Copy, Debug, PartialEq)]
+    pub struct Mask([f64x4; 2]);
+
+    impl Lanes {
+        #[inline(always)]
+        pub fn new(v: [f64; LANES]) -> Self {
+            Self([
+                f64x4::new([v[0], v[1], v[2], v[3]]),
+                f64x4::new([v[4], v[5], v[6], v[7]]),
+            ])
+        }
+
+        #[inline(always)]
+        pub fn splat(x: f64) -> Self {
+            Self([f64x4::splat(x); 2])
+        }
+
+        #[inline(always)]
+        pub fn to_array(self) -> [f64; LANES] {
+            let (lo, hi) = (self.0[0].to_array(), self.0[1].to_array());
+            std::array::from_fn(|l| if l < 4 { lo[l] } else { hi[l - 4] })
+        }
+
+        #[inline(always)]
+        pub fn sqrt(self) -> Self {
+            Self(self.0.map(f64x4::sqrt))
+        }
+
+        #[inline(always)]
+        pub fn min(self, o: Self) -> Self {
+            Self([self.0[0].min(o.0[0]), self.0[1].min(o.0[1])])
+        }
+
+        #[inline(always)]
+        pub fn max(self, o: Self) -> Self {
+            Self([self.0[0].max(o.0[0]), self.0[1].max(o.0[1])])
+        }
+
+        #[inline(always)]
+        pub fn cmp_lt(self, o: Self) -> Mask {
+            Mask([self.0[0].cmp_lt(o.0[0]), self.0[1].cmp_lt(o.0[1])])
+        }
+
+        #[inline(always)]
+        pub fn cmp_gt(self, o: Self) -> Mask {
+            Mask([self.0[0].cmp_gt(o.0[0]), self.0[1].cmp_gt(o.0[1])])
+        }
+
+        #[inline(always)]
+        pub fn cmp_ge(self, o: Self) -> Mask {
+            Mask([self.0[0].cmp_ge(o.0[0]), self.0[1].cmp_ge(o.0[1])])
+        }
+
+        /// The value where `mask` is set, +0 elsewhere (one AND).
+        #[inline(always)]
+        pub fn masked(self, mask: Mask) -> Self {
+            Self([self.0[0] & mask.0[0], self.0[1] & mask.0[1]])
+        }
+
+        /// `s[l]` in the first `count` lanes, +0 in the others.
+        #[inline(always)]
+        pub fn load(s: &[f64], count: usize) -> Self {
+            let mut v = [0.0; LANES];
+            v[..count].copy_from_slice(&s[..count]);
+            Self::new(v)
+        }
+
+        /// Writes the first `count` lanes to `s[..count]`.
+        #[inline(always)]
+        pub fn store(self, s: &mut [f64], count: usize) {
+            s[..count].copy_from_slice(&self.to_array()[..count]);
+        }
+    }
+
+    impl Mask {
+        /// The first `count` lanes.
+        #[inline(always)]
+        pub fn first(count: usize) -> Self {
+            let lane = Lanes::new(std::array::from_fn(|l| l as f64));
+            lane.cmp_lt(Lanes::splat(count as f64))
+        }
+
+        /// `t` in the lanes where the mask is set, `f` elsewhere.
+        #[inline(always)]
+        pub fn blend(self, t: Lanes, f: Lanes) -> Lanes {
+            Lanes([
+                self.0[0].blend(t.0[0], f.0[0]),
+                self.0[1].blend(t.0[1], f.0[1]),
+            ])
+        }
+
+        #[inline(always)]
+        pub fn and(self, o: Self) -> Self {
+            Self([self.0[0] & o.0[0], self.0[1] & o.0[1]])
+        }
+    }
+
+    macro_rules! binary {
+        ($trait:ident, $method:ident) => {
+            impl std::ops::$trait for Lanes {
+                type Output = Self;
+                #[inline(always)]
+                fn $method(self, o: Self) -> Self {
+                    Self([self.0[0].$method(o.0[0]), self.0[1].$method(o.0[1])])
+                }
+            }
+        };
+    }
+    /// −x by flipping the sign bit, as the scalar `-x` (`wide`'s `Neg` computes 0 − x,
+    /// which loses −0).
+    impl std::ops::Neg for Lanes {
+        type Output = Self;
+        #[inline(always)]
+        fn neg(self) -> Self {
+            Self(self.0.map(|x| x ^ f64x4::splat(-0.0)))
+        }
+    }
+
+    binary!(Add, add);
+    binary!(Sub, sub);
+    binary!(Mul, mul);
+    binary!(Div, div);
+}
+
+impl std::fmt::Debug for Lanes {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        self.to_array().fmt(f)
+    }
+}
+
+impl Default for Lanes {
+    fn default() -> Self {
+        Self::splat(0.0)
+    }
+}
+
+/// `s[idx[l]]` in lane l.
 #[inline(always)]
-pub fn neg(x: F4) -> F4 {
-    x ^ F4::splat(-0.0)
+pub fn gather(s: &[f64], idx: &[usize; LANES]) -> Lanes {
+    Lanes::new(idx.map(|k| s[k]))
 }
 
-/// Four 3-vectors, one per lane.
+/// One 3-vector per lane.
 #[derive(Clone, Copy, Debug, Default)]
-pub struct V3x4 {
-    pub x: F4,
-    pub y: F4,
-    pub z: F4,
+pub struct V3Lanes {
+    pub x: Lanes,
+    pub y: Lanes,
+    pub z: Lanes,
 }
 
-impl V3x4 {
+impl V3Lanes {
     /// The vectors of `v` in lane order.
     #[inline(always)]
     pub fn from_lanes(v: &[DVec3; LANES]) -> Self {
         Self {
-            x: F4::new([v[0].x, v[1].x, v[2].x, v[3].x]),
-            y: F4::new([v[0].y, v[1].y, v[2].y, v[3].y]),
-            z: F4::new([v[0].z, v[1].z, v[2].z, v[3].z]),
+            x: Lanes::new(v.map(|v| v.x)),
+            y: Lanes::new(v.map(|v| v.y)),
+            z: Lanes::new(v.map(|v| v.z)),
         }
     }
 
@@ -51,14 +350,12 @@ impl V3x4 {
     pub fn split(self) -> Split {
         Split {
             x: self.x.to_array(),
-            _x: [0.0; LANES],
             y: self.y.to_array(),
-            _y: [0.0; LANES],
             z: self.z.to_array(),
         }
     }
 
-    /// The four vectors, lane by lane.
+    /// The vectors, lane by lane.
     #[inline(always)]
     pub fn to_lanes(self) -> [DVec3; LANES] {
         let (x, y, z) = (self.x.to_array(), self.y.to_array(), self.z.to_array());
@@ -67,7 +364,7 @@ impl V3x4 {
 
     /// (x·x' + y·y') + z·z', as `DVec3::dot`.
     #[inline(always)]
-    pub fn dot(self, o: Self) -> F4 {
+    pub fn dot(self, o: Self) -> Lanes {
         self.x * o.x + self.y * o.y + self.z * o.z
     }
 
@@ -83,7 +380,7 @@ impl V3x4 {
 
     /// Every component times the lane's scalar `s`.
     #[inline(always)]
-    pub fn scale(self, s: F4) -> Self {
+    pub fn scale(self, s: Lanes) -> Self {
         Self {
             x: self.x * s,
             y: self.y * s,
@@ -92,19 +389,19 @@ impl V3x4 {
     }
 
     /// The vector in the lanes where `mask` is set, +0 elsewhere: `select` with zero,
-    /// in one AND per component instead of a blend.
+    /// without a blend.
     #[inline(always)]
-    pub fn masked(self, mask: F4) -> Self {
+    pub fn masked(self, mask: Mask) -> Self {
         Self {
-            x: self.x & mask,
-            y: self.y & mask,
-            z: self.z & mask,
+            x: self.x.masked(mask),
+            y: self.y.masked(mask),
+            z: self.z.masked(mask),
         }
     }
 
     /// `t` in the lanes where `mask` is set, `f` elsewhere.
     #[inline(always)]
-    pub fn select(mask: F4, t: Self, f: Self) -> Self {
+    pub fn select(mask: Mask, t: Self, f: Self) -> Self {
         Self {
             x: mask.blend(t.x, f.x),
             y: mask.blend(t.y, f.y),
@@ -113,20 +410,23 @@ impl V3x4 {
     }
 }
 
-/// The components of a [`V3x4`] as arrays. Reading a lane assembles its vector from
-/// three 8-byte loads: a `[DVec3; 4]` built in memory from the registers would be read
-/// back with loads that straddle its stores, which stalls store forwarding. The arrays lie
-/// 64 bytes apart: closer, LLVM merges the three loads into one masked 512-bit load across
-/// them (on AVX-512 hosts), which stalls the same way.
+/// The components of a [`V3Lanes`] as arrays. Reading a lane assembles its vector from
+/// three 8-byte loads: a `[DVec3; LANES]` built in memory from the registers would be
+/// read back with loads that straddle its stores, which stalls store forwarding. Each
+/// array fills its own 64-byte line: were they closer, LLVM would merge the three loads
+/// into one masked 512-bit load across them (on AVX-512 hosts), which stalls the same way.
 #[derive(Clone, Copy, Debug)]
 #[repr(C, align(64))]
 pub struct Split {
     x: [f64; LANES],
-    _x: [f64; LANES],
     y: [f64; LANES],
-    _y: [f64; LANES],
     z: [f64; LANES],
 }
+
+const _: () = assert!(
+    (LANES * 8).is_multiple_of(64),
+    "Split's arrays must fill whole lines"
+);
 
 impl Split {
     #[inline(always)]
@@ -135,24 +435,18 @@ impl Split {
     }
 }
 
-/// `s[idx[l]]` in lane l.
-#[inline(always)]
-pub fn gather(s: &[f64], idx: &[usize; LANES]) -> F4 {
-    F4::new(idx.map(|k| s[k]))
-}
-
 /// A rotation about z per lane, (cos, sin), as `geometry::ZRotation`.
 #[derive(Clone, Copy, Debug)]
-pub struct ZRotation4 {
-    pub cos: F4,
-    pub sin: F4,
+pub struct RotationLanes {
+    pub cos: Lanes,
+    pub sin: Lanes,
 }
 
-impl ZRotation4 {
+impl RotationLanes {
     /// As `ZRotation::apply`, lane by lane: (c·x − s·y, s·x + c·y, z).
     #[inline(always)]
-    pub fn apply(&self, v: V3x4) -> V3x4 {
-        V3x4 {
+    pub fn apply(&self, v: V3Lanes) -> V3Lanes {
+        V3Lanes {
             x: self.cos * v.x - self.sin * v.y,
             y: self.sin * v.x + self.cos * v.y,
             z: v.z,
@@ -160,7 +454,7 @@ impl ZRotation4 {
     }
 }
 
-impl std::ops::Add for V3x4 {
+impl std::ops::Add for V3Lanes {
     type Output = Self;
     #[inline(always)]
     fn add(self, o: Self) -> Self {
@@ -172,19 +466,19 @@ impl std::ops::Add for V3x4 {
     }
 }
 
-impl std::ops::Neg for V3x4 {
+impl std::ops::Neg for V3Lanes {
     type Output = Self;
     #[inline(always)]
     fn neg(self) -> Self {
         Self {
-            x: neg(self.x),
-            y: neg(self.y),
-            z: neg(self.z),
+            x: -self.x,
+            y: -self.y,
+            z: -self.z,
         }
     }
 }
 
-impl std::ops::Sub for V3x4 {
+impl std::ops::Sub for V3Lanes {
     type Output = Self;
     #[inline(always)]
     fn sub(self, o: Self) -> Self {
@@ -199,7 +493,6 @@ impl std::ops::Sub for V3x4 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use wide::CmpGt;
 
     fn lanes(seed: f64) -> [DVec3; LANES] {
         std::array::from_fn(|l| {
@@ -208,14 +501,18 @@ mod tests {
         })
     }
 
+    fn scalars(seed: f64) -> [f64; LANES] {
+        lanes(seed).map(|v| v.x * 1e3 + v.z)
+    }
+
     #[test]
     fn lanes_give_the_bits_of_glam() {
         let (a, b) = (lanes(0.3), lanes(1.9));
-        let (va, vb) = (V3x4::from_lanes(&a), V3x4::from_lanes(&b));
+        let (va, vb) = (V3Lanes::from_lanes(&a), V3Lanes::from_lanes(&b));
         let dot = va.dot(vb).to_array();
         let cross = va.cross(vb).to_lanes();
-        let s = F4::new([0.5, -3.0, 1e-7, 2.0]).to_array();
-        let scaled = va.scale(F4::new(s)).to_lanes();
+        let s = [0.5, -3.0, 1e-7, 2.0, -0.0, 7.5, 1e300, -1e-300];
+        let scaled = va.scale(Lanes::new(s)).to_lanes();
         let negated = (-va).to_lanes();
         for l in 0..LANES {
             assert_eq!(dot[l].to_bits(), a[l].dot(b[l]).to_bits());
@@ -223,31 +520,68 @@ mod tests {
             assert_eq!(scaled[l], s[l] * a[l]);
             assert_eq!(negated[l], -a[l]);
         }
-        assert_eq!(neg_zero_bits(), (-0.0f64).to_bits());
+        assert_eq!(
+            (-Lanes::splat(0.0)).to_array()[0].to_bits(),
+            (-0.0f64).to_bits()
+        );
+    }
+
+    /// Arithmetic, square root, min and max against a NaN-free second operand, and the
+    /// comparisons, lane by lane against `f64`.
+    #[test]
+    fn scalar_operations_give_the_bits_of_f64() {
+        let (a, b) = (scalars(0.2), scalars(4.1));
+        let (va, vb) = (Lanes::new(a), Lanes::new(b));
+        let results = [
+            (va + vb).to_array(),
+            (va - vb).to_array(),
+            (va * vb).to_array(),
+            (va / vb).to_array(),
+            (va * va).sqrt().to_array(),
+            va.min(vb).to_array(),
+            va.max(vb).to_array(),
+        ];
+        let ops: [fn(f64, f64) -> f64; 7] = [
+            |x, y| x + y,
+            |x, y| x - y,
+            |x, y| x * y,
+            |x, y| x / y,
+            |x, _| (x * x).sqrt(),
+            f64::min,
+            f64::max,
+        ];
+        let flags = |m: Mask| m.blend(Lanes::splat(1.0), Lanes::splat(0.0)).to_array();
+        let (lt, ge) = (flags(va.cmp_lt(vb)), flags(va.cmp_ge(vb)));
+        for l in 0..LANES {
+            for (got, op) in results.iter().zip(ops) {
+                assert_eq!(got[l].to_bits(), op(a[l], b[l]).to_bits());
+            }
+            assert_eq!(lt[l] == 1.0, a[l] < b[l]);
+            assert_eq!(ge[l] == 1.0, a[l] >= b[l]);
+        }
     }
 
     #[test]
     fn masks_splits_and_rotations_give_the_bits_of_glam() {
         let a = lanes(0.7);
-        let va = V3x4::from_lanes(&a);
-        let mask = F4::new([1.0, 0.0, 3.0, 0.0]).cmp_gt(F4::splat(0.5));
-        let (masked, split) = (va.masked(mask).to_lanes(), va.split());
-        let angles = [0.3, -0.3, 0.0, 2.0];
+        let va = V3Lanes::from_lanes(&a);
+        let even = Lanes::new(std::array::from_fn(|l| (l % 2) as f64)).cmp_lt(Lanes::splat(0.5));
+        let first = Mask::first(5);
+        let (masked, split) = (va.masked(even).to_lanes(), va.split());
+        let both = va.masked(even.and(first)).to_lanes();
+        let angles: [f64; LANES] = std::array::from_fn(|l| 0.3 * l as f64 - 1.0);
         let rot = angles.map(crate::geometry::ZRotation::new);
-        let rot4 = ZRotation4 {
-            cos: F4::new(rot.map(|r| r.cos)),
-            sin: F4::new(rot.map(|r| r.sin)),
+        let rot_lanes = RotationLanes {
+            cos: Lanes::new(rot.map(|r| r.cos)),
+            sin: Lanes::new(rot.map(|r| r.sin)),
         };
-        let turned = rot4.apply(va).to_lanes();
+        let turned = rot_lanes.apply(va).to_lanes();
         for l in 0..LANES {
             let want = if l % 2 == 0 { a[l] } else { DVec3::ZERO };
             assert_eq!(masked[l], want);
+            assert_eq!(both[l], if l < 5 { want } else { DVec3::ZERO });
             assert_eq!(split.get(l), a[l]);
             assert_eq!(turned[l], rot[l].apply(a[l]));
         }
-    }
-
-    fn neg_zero_bits() -> u64 {
-        neg(F4::splat(0.0)).to_array()[0].to_bits()
     }
 }

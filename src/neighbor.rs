@@ -9,7 +9,7 @@ use glam::DVec3;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use crate::contact::ContactState;
+use crate::contact::{ContactState, ContactStates, ContactStatesMut};
 use crate::geometry::Cell;
 use crate::particles::{Kind, Particles};
 
@@ -47,7 +47,7 @@ pub struct NeighborList {
     /// Sorted by (i, j, image).
     pub pairs: Vec<Pair>,
     /// History of each pair, parallel to `pairs`.
-    pub states: Vec<ContactState>,
+    pub states: ContactStates,
     /// Effective diameter 2·a_i·a_j/(a_i + a_j) of each pair [m], parallel to `pairs`.
     pub d_eff: Vec<f64>,
     /// Pairs with first particle p are `pairs[first_start[p]..first_start[p+1]]`.
@@ -89,7 +89,7 @@ pub fn block_size(n: usize) -> usize {
 /// The neighbour list as the pair pass sees it ([`NeighborList::pair_pass_view`]).
 pub struct PairPassView<'a> {
     pub pairs: &'a [Pair],
-    pub states: &'a mut [ContactState],
+    pub states: ContactStatesMut<'a>,
     pub d_eff: &'a [f64],
     pub first_start: &'a [u32],
     pub second_slot: &'a [u32],
@@ -118,7 +118,7 @@ impl NeighborList {
         let mut pairs = candidate_pairs(particles, cell, skin);
         pairs.par_sort_unstable();
         let n = particles.len();
-        let mut states = vec![ContactState::default(); pairs.len()];
+        let mut states = ContactStates::new(pairs.len());
         let radius = &particles.radius;
         let d_eff = pairs
             .iter()
@@ -188,7 +188,7 @@ impl NeighborList {
     pub fn pair_pass_view(&mut self) -> PairPassView<'_> {
         PairPassView {
             pairs: &self.pairs,
-            states: &mut self.states,
+            states: self.states.view_mut(),
             d_eff: &self.d_eff,
             first_start: &self.first_start,
             second_slot: &self.second_slot,
@@ -199,9 +199,9 @@ impl NeighborList {
     pub fn active_contacts(&self) -> Vec<(Pair, ContactState)> {
         self.pairs
             .iter()
-            .zip(&self.states)
+            .zip(self.states.iter())
             .filter(|(_, s)| s.is_active())
-            .map(|(p, s)| (*p, *s))
+            .map(|(p, s)| (*p, s))
             .collect()
     }
 
@@ -209,7 +209,7 @@ impl NeighborList {
     pub fn restore(&mut self, contacts: &[(Pair, ContactState)]) {
         for (pair, state) in contacts {
             if let Ok(idx) = self.pairs.binary_search(pair) {
-                self.states[idx] = *state;
+                self.states.set(idx, *state);
             }
         }
     }
@@ -358,21 +358,20 @@ fn carry_history(
     cell: &Cell,
     shifts: &[i8],
     pairs: &[Pair],
-    states: &mut [ContactState],
+    states: &mut ContactStates,
 ) {
     let mut moved: Vec<(Pair, ContactState)> = old
         .pairs
         .iter()
-        .zip(&old.states)
+        .zip(old.states.iter())
         .filter(|(_, s)| s.is_active())
-        .map(|(p, s)| {
+        .map(|(p, mut s)| {
             let (ui, uj) = (shifts[p.i as usize], shifts[p.j as usize]);
             let key = Pair {
                 i: p.i,
                 j: p.j,
                 image: p.image + ui - uj,
             };
-            let mut s = *s;
             if ui != 0 {
                 s.xi = cell.image(ui).apply(s.xi);
             }
@@ -386,7 +385,7 @@ fn carry_history(
             k += 1;
         }
         if k < pairs.len() && pairs[k] == key {
-            states[k] = s;
+            states.set(k, s);
         }
     }
 }

@@ -200,7 +200,7 @@ impl Simulation {
             + bytes(&p.kind[..])
             + bytes(&p.wall_contacts[..])
             + bytes(&n.pairs[..])
-            + bytes(&n.states[..])
+            + n.states.bytes()
             + bytes(&n.d_eff[..])
             + bytes(&n.first_start[..])
             + bytes(n.second_slot())
@@ -275,7 +275,7 @@ impl Simulation {
             .neighbors
             .pairs
             .iter()
-            .zip(&self.neighbors.states)
+            .zip(self.neighbors.states.iter())
             .zip(&self.pair_forces)
         {
             if out.overlap > 0.0 {
