@@ -296,6 +296,7 @@ fn bad_input_exits_with_code_2() {
         .unwrap();
     assert_eq!(out.status.code(), Some(0));
     assert!(String::from_utf8_lossy(&out.stdout).contains("stability limit"));
+    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]

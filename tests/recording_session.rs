@@ -12,8 +12,9 @@ use shearband::prepare::prepare_bed;
 use shearband::recording::{Recorder, Sink};
 use shearband::session::{Control, Session};
 
-/// Runs the tiny scene for `duration` with adhesion `kc`, recording to `name`.rrd.
-fn record(kc: f64, duration: f64, name: &str) -> (std::path::PathBuf, usize, f64) {
+/// Runs the tiny scene for `duration` with adhesion `kc`, recording to `name`.rrd in a
+/// scratch folder (returned first: it lives as long as the caller keeps it).
+fn record(kc: f64, duration: f64, name: &str) -> (scene::Scratch, std::path::PathBuf, usize, f64) {
     let mut params = scene::tiny_params();
     params.material.kc = kc;
     let dir = scene::scratch(name);
@@ -30,12 +31,12 @@ fn record(kc: f64, duration: f64, name: &str) -> (std::path::PathBuf, usize, f64
     let every = (0.002 / dt).round() as u64;
     let steps = (duration / dt).round() as u64;
     assert_eq!(summary.frames_skipped + summary.frames_sent, steps / every);
-    (path, mobile, outer)
+    (dir, path, mobile, outer)
 }
 
 #[test]
 fn recording_of_a_cohesionless_run() {
-    let (path, mobile, outer) = record(0.0, 0.03, "kc0");
+    let (_dir, path, mobile, outer) = record(0.0, 0.03, "kc0");
     let rrd = read_rrd(&path).unwrap();
     assert!(rrd.complete(), "the finished recording decodes to its end");
     for p in [
@@ -110,7 +111,7 @@ fn recording_of_a_cohesionless_run() {
 
 #[test]
 fn cohesion_fills_both_networks() {
-    let (path, _, _) = record(100.0, 0.03, "kc100");
+    let (_dir, path, _, _) = record(100.0, 0.03, "kc100");
     let rrd = read_rrd(&path).unwrap();
     for sign in ["forces/positive", "forces/negative"] {
         let segments: usize = rrd
@@ -193,7 +194,16 @@ fn interactive_session_records_both_segments() {
 }
 
 /// Starts a long run of the tiny scene and waits until its recording holds some frames.
-fn start_long_run(name: &str) -> (std::process::Child, std::path::PathBuf, std::path::PathBuf) {
+/// Returns the scratch folder (kept while the caller holds it), the child, the recording
+/// and the checkpoint.
+fn start_long_run(
+    name: &str,
+) -> (
+    scene::Scratch,
+    std::process::Child,
+    std::path::PathBuf,
+    std::path::PathBuf,
+) {
     let mut params = scene::tiny_params();
     params.drive.duration = 100.0;
     let dir = scene::scratch(name);
@@ -222,7 +232,7 @@ fn start_long_run(name: &str) -> (std::process::Child, std::path::PathBuf, std::
         std::thread::sleep(Duration::from_millis(100));
     }
     std::thread::sleep(Duration::from_millis(500));
-    (child, out, ckpt)
+    (dir, child, out, ckpt)
 }
 
 fn signal(child: &std::process::Child, name: &str) {
@@ -235,7 +245,7 @@ fn signal(child: &std::process::Child, name: &str) {
 
 #[test]
 fn ctrl_c_flushes_checkpoints_and_exits_130() {
-    let (mut child, out, ckpt) = start_long_run("sigint");
+    let (_dir, mut child, out, ckpt) = start_long_run("sigint");
     signal(&child, "-INT");
     let status = child.wait().unwrap();
     let mut stderr = String::new();
@@ -267,7 +277,7 @@ fn ctrl_c_flushes_checkpoints_and_exits_130() {
 
 #[test]
 fn a_killed_run_leaves_a_readable_recording_and_a_checkpoint() {
-    let (mut child, out, ckpt) = start_long_run("sigkill");
+    let (_dir, mut child, out, ckpt) = start_long_run("sigkill");
     signal(&child, "-KILL");
     child.wait().unwrap();
     let rrd = read_rrd(&out).unwrap();
