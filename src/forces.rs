@@ -205,8 +205,9 @@ struct PairPass<'a> {
 
 impl PairPass<'_> {
     /// The pairs of the block in groups of [`LANES`]: gather the partners (rotated into
-    /// i's frame), evaluate geometry and law in lanes, then hand out, pair by pair in list
-    /// order, history, record, own force and reaction. The lanes compute exactly what
+    /// i's frame), load the group's history (consecutive pairs, so a few vector loads),
+    /// evaluate geometry and law in lanes, store the history back, then hand out, pair by
+    /// pair in list order, record, own force and reaction. The lanes compute exactly what
     /// `pair_force` (the scalar test oracle) computes for one pair.
     fn run_block(
         &self,
@@ -329,7 +330,7 @@ impl PairPass<'_> {
         }
     }
 
-    /// The rotations R(kΘ) of four image numbers, in lanes.
+    /// The rotations R(kΘ) of a group's image numbers, in lanes.
     #[inline(always)]
     fn rotations(&self, images: [i8; LANES]) -> RotationLanes {
         let rot = images.map(|k| self.cell.image(k));
