@@ -12,14 +12,14 @@ pub struct BenchResult {
     pub threads: usize,
     pub particles: usize,
     pub steps: u64,
-    /// Wall time of each repetition of the timed steps [s].
+    /// Wall time of each repetition of the timed steps \[s\].
     pub seconds: Vec<f64>,
     pub contacts_per_particle: f64,
     /// Candidate pairs of the Verlet list per particle.
     pub pairs_per_particle: f64,
     /// Neighbour-list rebuilds within one repetition.
     pub rebuilds: u64,
-    /// Wall time of one neighbour-list rebuild, timed alone (median of five) [s].
+    /// Wall time of one neighbour-list rebuild, timed alone (median of five) \[s\].
     pub rebuild_seconds: f64,
     /// Bytes of the state and force pass ([`Simulation::memory_bytes`]).
     pub memory_bytes: usize,

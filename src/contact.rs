@@ -34,9 +34,9 @@ pub struct ContactLaw {
 /// History of one contact; a new contact starts from `Default` (δmax = 0, ξ = 0).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct ContactState {
-    /// Largest overlap reached so far, capped at δmax^p [m].
+    /// Largest overlap reached so far, capped at δmax^p \[m\].
     pub delta_max: f64,
-    /// Tangential spring: accumulated tangential displacement [m], kept in the tangent plane.
+    /// Tangential spring: accumulated tangential displacement \[m\], kept in the tangent plane.
     pub xi: DVec3,
 }
 
@@ -52,9 +52,9 @@ impl ContactState {
 /// instead of gathering them field by field.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct ContactStates {
-    /// δmax of each contact [m].
+    /// δmax of each contact \[m\].
     delta_max: Vec<f64>,
-    /// ξ of each contact, component by component [m].
+    /// ξ of each contact, component by component \[m\].
     xi: [Vec<f64>; 3],
 }
 
@@ -161,9 +161,9 @@ impl<'a> ContactStatesMut<'a> {
 pub struct ContactKinematics {
     /// Unit normal pointing from the partner to particle `i`.
     pub normal: DVec3,
-    /// Overlap δ > 0 [m].
+    /// Overlap δ > 0 \[m\].
     pub overlap: f64,
-    /// δmax^p of this contact, [`ContactLaw::delta_star`] of its effective diameter [m].
+    /// δmax^p of this contact, [`ContactLaw::delta_star`] of its effective diameter \[m\].
     pub delta_star: f64,
     /// Velocity of `i`'s surface relative to the partner's at the contact point [m/s].
     pub relative_velocity: DVec3,
@@ -172,12 +172,12 @@ pub struct ContactKinematics {
 /// Result of one contact evaluation.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct ContactForce {
-    /// Total force on `i` [N] (the partner gets minus this).
+    /// Total force on `i` \[N\] (the partner gets minus this).
     pub force: DVec3,
-    /// n × f_t [N]: a body whose centre lies `arm` from the contact point along ∓n feels
+    /// n × f_t \[N\]: a body whose centre lies `arm` from the contact point along ∓n feels
     /// the torque −arm·(n × f_t) (the same sign for both partners), see [`Self::torque`].
     pub n_cross_ft: DVec3,
-    /// Signed hysteretic normal force without damping [N], positive repulsive: the force
+    /// Signed hysteretic normal force without damping \[N\], positive repulsive: the force
     /// of the branch the contact is on (Fig. 1), which measurements and force networks use
     /// (damping would make separating contacts look attractive even for kc = 0).
     pub normal_force: f64,
@@ -266,7 +266,7 @@ impl ContactLaw {
         }
     }
 
-    /// Elastic energy stored on the current branch, ½·k2·(δ-δ0)² [J] (repulsive part
+    /// Elastic energy stored on the current branch, ½·k2·(δ-δ0)² \[J\] (repulsive part
     /// plus the adhesive branch, used only to judge when a bed has settled).
     pub fn elastic_energy(&self, overlap: f64, delta_star: f64, delta_max: f64) -> f64 {
         let k2 = self.k2(delta_max, delta_star);
@@ -275,7 +275,7 @@ impl ContactLaw {
         0.5 * k2 * s * s
     }
 
-    /// Evaluates one contact over a time step `dt` [s], updating its history.
+    /// Evaluates one contact over a time step `dt` \[s\], updating its history.
     ///
     /// The Coulomb limit uses the adhesion-shifted normal force μ·(f_hys + kc·δ), as Luding
     /// (2008) proposes: a contact held together by adhesion still resists sliding, and the
@@ -410,7 +410,7 @@ impl ContactLaw {
 }
 
 /// Contact duration of a linear spring-dashpot of stiffness `k` [N/m], damping `gamma`
-/// [kg/s] and reduced mass `m_red` [kg]: t_c = π / sqrt(k/m − (γ/2m)²).
+/// [kg/s] and reduced mass `m_red` \[kg\]: t_c = π / sqrt(k/m − (γ/2m)²).
 pub fn contact_duration(k: f64, gamma: f64, m_red: f64) -> f64 {
     let w0sq = k / m_red;
     let eta = gamma / (2.0 * m_red);
@@ -424,7 +424,7 @@ pub fn restitution(k: f64, gamma: f64, m_red: f64) -> f64 {
 
 /// Force along a path of overlap turning points (in units of δmax^p), `samples` points per
 /// leg, for a contact of two equal particles of radius `radius`: the seed's Fig. 1.
-/// Returns (δ [m], f [N]) pairs. Negative overlaps mean separation (zero force, history reset).
+/// Returns (δ \[m\], f \[N\]) pairs. Negative overlaps mean separation (zero force, history reset).
 pub fn force_overlap_curve(
     law: &ContactLaw,
     radius: f64,

@@ -393,7 +393,7 @@ fn force_pdfs(root: &Area, res: &Results) -> anyhow::Result<()> {
     legend!(chart)
 }
 
-/// A per-level quantity of the band [N], drawn in mN against p.
+/// A per-level quantity of the band \[N\], drawn in mN against p.
 type Pick = fn(&PressureLevel) -> f64;
 
 /// Figs. 10-12: ⟨f⟩, ⟨f_pos⟩, ⟨f_neg⟩ inside the band against p, with eq. (8).

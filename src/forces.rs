@@ -21,21 +21,21 @@ use crate::particles::{Kind, Particles};
 /// written and read once per pair and step.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct PairForce {
-    /// Force on particle i [N]; particle j gets −R(−kΘ)·force.
+    /// Force on particle i \[N\]; particle j gets −R(−kΘ)·force.
     pub force: DVec3,
-    /// n × f_t [N]; the torque on either partner is −arm·(n × f_t) ([`ContactForce::torque`]).
+    /// n × f_t \[N\]; the torque on either partner is −arm·(n × f_t) ([`crate::contact::ContactForce::torque`]).
     pub n_cross_ft: DVec3,
-    /// Signed hysteretic normal force (positive repulsive, no damping) [N]; 0 when not
+    /// Signed hysteretic normal force (positive repulsive, no damping) \[N\]; 0 when not
     /// touching.
     pub normal_force: f64,
-    /// Overlap [m]; <= 0 when not touching.
+    /// Overlap \[m\]; <= 0 when not touching.
     pub overlap: f64,
 }
 
 /// What a pair hands to its second partner j, already in j's frame: force and torque on j.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Reaction {
-    /// Force on j [N].
+    /// Force on j \[N\].
     pub force: DVec3,
     /// Torque on j [N m].
     pub torque: DVec3,

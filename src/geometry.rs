@@ -59,13 +59,13 @@ impl Wall {
 /// Cell geometry and the rotation of its outer part.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Cell {
-    /// Inner cylinder radius Ri [m].
+    /// Inner cylinder radius Ri \[m\].
     pub inner_radius: f64,
-    /// Split radius Rs [m].
+    /// Split radius Rs \[m\].
     pub split_radius: f64,
-    /// Outer cylinder radius Ro [m].
+    /// Outer cylinder radius Ro \[m\].
     pub outer_radius: f64,
-    /// Opening angle Θ of the wedge [rad].
+    /// Opening angle Θ of the wedge \[rad\].
     pub opening: f64,
     /// Rotation by +Θ (the image across the upper periodic plane).
     pub image_rotation: ZRotation,
@@ -185,7 +185,7 @@ impl Cell {
         }
     }
 
-    /// Bottom area of the simulated wedge [m²].
+    /// Bottom area of the simulated wedge \[m²\].
     pub fn bottom_area(&self) -> f64 {
         0.5 * self.opening * (self.outer_radius.powi(2) - self.inner_radius.powi(2))
     }

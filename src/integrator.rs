@@ -24,15 +24,15 @@ pub fn half_kick(v: &mut DVec3, w: &mut DVec3, f: DVec3, t: DVec3, m: f64, a: f6
 /// drift over `dt`, and the rigid turn of glued turning walls.
 #[derive(Clone, Copy, Debug)]
 pub struct Drift<'a> {
-    /// Half kick [s].
+    /// Half kick \[s\].
     pub h: f64,
-    /// Time step [s].
+    /// Time step \[s\].
     pub dt: f64,
     /// Rotation of the turning walls over the step (Ω·dt about z).
     pub turn: ZRotation,
     /// Ω [rad/s].
     pub omega: f64,
-    /// Positions at the last neighbour-list build [m].
+    /// Positions at the last neighbour-list build \[m\].
     pub reference: &'a [DVec3],
 }
 

@@ -41,7 +41,7 @@ struct RunArgs {
     /// Rotation rate Ω [revolutions/s]; overrides the preset.
     #[arg(long, allow_negative_numbers = true)]
     omega: Option<f64>,
-    /// Sheared simulated time [s]; overrides the preset.
+    /// Sheared simulated time \[s\]; overrides the preset.
     #[arg(long, allow_negative_numbers = true)]
     duration: Option<f64>,
     /// Settled bed to start from (prepared and cached under recordings/beds/ if absent).
@@ -59,7 +59,7 @@ struct RunArgs {
     /// Record nothing (no .rrd, no viewer).
     #[arg(long, conflicts_with_all = ["connect", "spawn"])]
     no_record: bool,
-    /// Restrict the force network to the height slab zmin,zmax [m] (as the seed's Fig. 8).
+    /// Restrict the force network to the height slab zmin,zmax \[m\] (as the seed's Fig. 8).
     #[arg(long, value_parser = parse_slab, allow_hyphen_values = true)]
     force_slab: Option<(f64, f64)>,
     /// Continue a run from its checkpoint (parameters come from the checkpoint).
@@ -125,7 +125,7 @@ enum Command {
         kc: f64,
         #[arg(long = "phi-f", default_value_t = 0.05)]
         phi_f: f64,
-        /// Radius of both particles [m].
+        /// Radius of both particles \[m\].
         #[arg(long, default_value_t = 1.1e-3)]
         radius: f64,
         /// Overlap turning points in units of δmax^p, comma separated.
@@ -192,7 +192,7 @@ enum Command {
         /// Override a preset value, `section.key=value` (repeatable).
         #[arg(long = "set", value_name = "KEY=VALUE")]
         set: Vec<String>,
-        /// Sheared simulated time per kc [s] (default: the preset's).
+        /// Sheared simulated time per kc \[s\] (default: the preset's).
         #[arg(long)]
         duration: Option<f64>,
         /// Folder of the runs (one results folder per kc).

@@ -48,7 +48,7 @@ pub struct NeighborList {
     pub pairs: Vec<Pair>,
     /// History of each pair, parallel to `pairs`.
     pub states: ContactStates,
-    /// Effective diameter 2·a_i·a_j/(a_i + a_j) of each pair [m], parallel to `pairs`.
+    /// Effective diameter 2·a_i·a_j/(a_i + a_j) of each pair \[m\], parallel to `pairs`.
     pub d_eff: Vec<f64>,
     /// Pairs with first particle p are `pairs[first_start[p]..first_start[p+1]]`.
     pub first_start: Vec<u32>,
@@ -65,7 +65,7 @@ pub struct NeighborList {
     pub second_start: Vec<u32>,
     /// Positions at the last build; a rebuild is due once any particle moved skin/2.
     pub reference: Vec<DVec3>,
-    /// Skin [m].
+    /// Skin \[m\].
     pub skin: f64,
 }
 
@@ -96,7 +96,7 @@ pub struct PairPassView<'a> {
 }
 
 impl NeighborList {
-    /// An empty list with a skin [m] (built by the first [`Self::build`]).
+    /// An empty list with a skin \[m\] (built by the first [`Self::build`]).
     pub fn empty(skin: f64) -> Self {
         Self {
             skin,

@@ -39,7 +39,7 @@ pub struct RecordSettings {
     pub force_every: u64,
     /// At most this many force segments per frame (decimated beyond).
     pub max_force_segments: usize,
-    /// Length of the sliding window of the surface profile [s].
+    /// Length of the sliding window of the surface profile \[s\].
     pub profile_window: f64,
     /// Thickness of the surface layer of the profile, in mean diameters.
     pub surface_depth: f64,
@@ -98,7 +98,7 @@ pub struct Material {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ParticleSizes {
-    /// Mean radius a0 of the paper's particles [m].
+    /// Mean radius a0 of the paper's particles \[m\].
     pub mean_radius: f64,
     /// a_min / a_max.
     pub radius_ratio: f64,
@@ -110,15 +110,15 @@ pub struct ParticleSizes {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct CellGeometry {
-    /// Inner cylinder radius Ri [m].
+    /// Inner cylinder radius Ri \[m\].
     pub inner_radius: f64,
-    /// Split radius Rs [m].
+    /// Split radius Rs \[m\].
     pub split_radius: f64,
-    /// Outer cylinder radius Ro [m].
+    /// Outer cylinder radius Ro \[m\].
     pub outer_radius: f64,
-    /// Filling height H [m]; the particle count follows from it.
+    /// Filling height H \[m\]; the particle count follows from it.
     pub fill_height: f64,
-    /// Opening angle of the periodic wedge [degrees]; 360 is the whole ring.
+    /// Opening angle of the periodic wedge \[degrees\]; 360 is the whole ring.
     pub opening_angle_deg: f64,
 }
 
@@ -130,7 +130,7 @@ pub struct Drive {
     pub omega: f64,
     /// Gravitational acceleration g [m/s²].
     pub gravity: f64,
-    /// Simulated time of the sheared run [s].
+    /// Simulated time of the sheared run \[s\].
     pub duration: f64,
 }
 
@@ -152,7 +152,7 @@ pub struct Preparation {
     pub packing_fraction: f64,
     /// Settling ends when kinetic energy < this fraction of the elastic energy.
     pub settle_ke_ratio: f64,
-    /// Settling never runs longer than this [s] of simulated time.
+    /// Settling never runs longer than this \[s\] of simulated time.
     pub max_settle_time: f64,
     /// Background damping rate while settling [1/s].
     pub settle_damping: f64,
@@ -191,18 +191,18 @@ pub enum PresetError {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Derived {
     pub law: ContactLaw,
-    /// Mean radius after scaling [m].
+    /// Mean radius after scaling \[m\].
     pub mean_radius: f64,
     pub min_radius: f64,
     pub max_radius: f64,
     pub density: f64,
-    /// Contact duration of the stiffest spring (kp) and lightest pair [s].
+    /// Contact duration of the stiffest spring (kp) and lightest pair \[s\].
     pub contact_duration: f64,
-    /// Time step of the sheared run [s].
+    /// Time step of the sheared run \[s\].
     pub dt: f64,
-    /// Largest stable time step (see [`stability_limit`]) [s].
+    /// Largest stable time step (see [`stability_limit`]) \[s\].
     pub dt_limit: f64,
-    /// Opening angle [rad].
+    /// Opening angle \[rad\].
     pub opening_angle: f64,
     /// Rotation rate [rad/s].
     pub omega_rad: f64,
@@ -578,7 +578,7 @@ impl Params {
     }
 
     /// A priori estimates for `shearband check`: mean contact force near the bottom (eq. 8
-    /// with C = 6, g2 = 1, φ = packing fraction) [N], and the inertial number in the top band
+    /// with C = 6, g2 = 1, φ = packing fraction) \[N\], and the inertial number in the top band
     /// with W ≈ 5.3 mean diameters (the paper's W_top/⟨d⟩).
     pub fn estimates(&self) -> (f64, f64) {
         let d = self.derived();

@@ -20,19 +20,19 @@ pub enum Kind {
 /// All particles, mobile and glued, as parallel arrays indexed by particle.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Particles {
-    /// Centre [m].
+    /// Centre \[m\].
     pub pos: Vec<DVec3>,
     /// Velocity [m/s].
     pub vel: Vec<DVec3>,
     /// Angular velocity [rad/s].
     pub ang_vel: Vec<DVec3>,
-    /// Force of the last evaluation [N].
+    /// Force of the last evaluation \[N\].
     pub force: Vec<DVec3>,
     /// Torque of the last evaluation [N m].
     pub torque: Vec<DVec3>,
-    /// Radius [m].
+    /// Radius \[m\].
     pub radius: Vec<f64>,
-    /// Mass [kg].
+    /// Mass \[kg\].
     pub mass: Vec<f64>,
     pub kind: Vec<Kind>,
     /// History of the contact with each wall, in [`Wall::ALL`] order.

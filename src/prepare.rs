@@ -14,14 +14,14 @@ use crate::simulation::Simulation;
 /// What settling did.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SettleReport {
-    /// Simulated settling time [s].
+    /// Simulated settling time \[s\].
     pub time: f64,
     pub steps: u64,
     /// Kinetic / elastic energy at the end.
     pub ke_ratio: f64,
     /// True if the energy criterion was met before `max_settle_time`.
     pub converged: bool,
-    /// Height of the highest mobile particle top [m].
+    /// Height of the highest mobile particle top \[m\].
     pub bed_height: f64,
     pub glued_fixed: usize,
     pub glued_turning: usize,
@@ -163,7 +163,7 @@ pub fn settle(
     (sim, report)
 }
 
-/// Height of the highest mobile particle's top [m].
+/// Height of the highest mobile particle's top \[m\].
 pub fn bed_height(p: &Particles) -> f64 {
     (0..p.len())
         .filter(|&i| p.is_mobile(i))

@@ -126,9 +126,9 @@ pub struct Session {
     stop: Option<Arc<AtomicBool>>,
     /// Time-averaged fields (created once `average_from` is reached).
     fields: Option<FieldAverage>,
-    /// Start of the averaging window [s].
+    /// Start of the averaging window \[s\].
     average_from: f64,
-    /// A mobile particle above this height means the run blew up [m].
+    /// A mobile particle above this height means the run blew up \[m\].
     ceiling: f64,
     started: Instant,
     last_frame: (Instant, u64),
@@ -166,7 +166,7 @@ impl Session {
         session
     }
 
-    /// Continues from a checkpoint written by [`Session::checkpoint`], bit for bit.
+    /// Continues from a checkpoint written by [`Session::checkpoint_to`], bit for bit.
     pub fn resume(
         checkpoint: Snapshot,
         recorder: Option<Recorder>,

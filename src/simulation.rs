@@ -26,9 +26,9 @@ pub struct Simulation {
     /// Scratch space of the force pass (reactions handed to second partners).
     reactions: Vec<Reaction>,
     pub env: Environment,
-    /// Time step [s].
+    /// Time step \[s\].
     pub dt: f64,
-    /// Simulated time [s].
+    /// Simulated time \[s\].
     pub time: f64,
     pub steps: u64,
     /// Neighbour-list rebuilds so far.
@@ -51,9 +51,9 @@ pub struct Instability {
 /// Scalar summary of the state, summed in a fixed order (deterministic).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Energies {
-    /// Translational + rotational kinetic energy of mobile particles [J].
+    /// Translational + rotational kinetic energy of mobile particles \[J\].
     pub kinetic: f64,
-    /// Elastic energy stored in pair and wall contacts [J].
+    /// Elastic energy stored in pair and wall contacts \[J\].
     pub elastic: f64,
 }
 
@@ -337,7 +337,7 @@ impl Simulation {
 
     /// Checks that every mobile particle is finite, inside the cell (or at most a diameter
     /// beyond a wall), below ten times the bed's initial height, and that no overlap
-    /// exceeds the smaller radius. `ceiling` is that height limit [m].
+    /// exceeds the smaller radius. `ceiling` is that height limit \[m\].
     pub fn check_health(&self, ceiling: f64) -> Result<(), Instability> {
         let p = &self.particles;
         let c = &self.cell;

@@ -79,9 +79,9 @@ pub struct SessionState {
     pub profile: SurfaceProfile,
     /// Frames taken so far (the force network goes into every n-th).
     pub frames: u64,
-    /// Simulated time of the next periodic checkpoint [s].
+    /// Simulated time of the next periodic checkpoint \[s\].
     pub next_checkpoint: f64,
-    /// Time-averaged fields so far, and the time their window starts [s].
+    /// Time-averaged fields so far, and the time their window starts \[s\].
     pub fields: Option<FieldAverage>,
     pub average_from: f64,
 }

@@ -80,11 +80,11 @@ pub struct RunCost {
     pub simulated_time: f64,
     pub wall_seconds: f64,
     pub threads: usize,
-    /// Peak resident memory of the process [bytes] (Linux VmHWM), if known.
+    /// Peak resident memory of the process \[bytes\] (Linux VmHWM), if known.
     pub peak_memory_bytes: Option<u64>,
 }
 
-/// Peak resident set size of this process [bytes], from /proc/self/status (Linux only).
+/// Peak resident set size of this process \[bytes\], from /proc/self/status (Linux only).
 pub fn peak_memory_bytes() -> Option<u64> {
     let status = std::fs::read_to_string("/proc/self/status").ok()?;
     let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
@@ -188,7 +188,7 @@ pub fn load_measured(setting: &Setting, results_dir: &Path) -> anyhow::Result<Me
 pub const OBSERVABLES: [&str; 6] = ["Rs-Rc top", "W top", "Bo", "<f> bottom", "alpha", "f0"];
 
 /// Values of [`OBSERVABLES`] of one run (SI; None where a fit failed), with ⟨f⟩ near the
-/// bottom brought to the particle size `diameter` [m]: at a fixed filling height the
+/// bottom brought to the particle size `diameter` \[m\]: at a fixed filling height the
 /// contact forces grow as d² (a contact carries the weight of a column of cross-section
 /// ~d²), which is how scaled presets compare with the paper (and Bo is unchanged).
 pub fn observables(r: &Results, diameter: f64) -> [Option<f64>; 6] {
@@ -232,7 +232,7 @@ pub fn errors(run: &Results, reference: &Results) -> [Option<f64>; 6] {
 pub struct PaperRow {
     pub bond_number: f64,
     pub beta: Option<f64>,
-    /// W_top of eq. (7) [m].
+    /// W_top of eq. (7) \[m\].
     pub w_top: Option<f64>,
     pub gamma: Option<f64>,
 }

@@ -14,11 +14,11 @@ use crate::particles::Particles;
 /// Eq. (5) fitted at one height.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct BandAtHeight {
-    /// Height of the bin row [m].
+    /// Height of the bin row \[m\].
     pub z: f64,
     pub a1: f64,
     pub a2: f64,
-    /// Band centre Rc and width W with one-sigma errors [m].
+    /// Band centre Rc and width W with one-sigma errors \[m\].
     pub rc: f64,
     pub rc_error: f64,
     pub width: f64,
@@ -29,24 +29,24 @@ pub struct BandAtHeight {
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct PressureLevel {
     pub z: f64,
-    /// Pressure from the contact stress [Pa].
+    /// Pressure from the contact stress \[Pa\].
     pub pressure: f64,
-    /// ⟨f⟩, ⟨f_pos⟩, ⟨f_neg⟩ [N].
+    /// ⟨f⟩, ⟨f_pos⟩, ⟨f_neg⟩ \[N\].
     pub mean_force: f64,
     pub mean_positive_force: f64,
     pub mean_negative_force: f64,
-    /// Eq. (8) with the measured φ and C, g2 = 1: 4π⟨a²⟩p/(φ·C) [N].
+    /// Eq. (8) with the measured φ and C, g2 = 1: 4π⟨a²⟩p/(φ·C) \[N\].
     pub eq8_mean_force: f64,
     pub positive_fraction: f64,
     pub negative_fraction: f64,
-    /// ⟨δ⟩ [m] and ⟨δ⟩/δmax^p of two mean particles.
+    /// ⟨δ⟩ \[m\] and ⟨δ⟩/δmax^p of two mean particles.
     pub mean_overlap: f64,
     pub mean_overlap_over_delta_star: f64,
     pub coordination: f64,
     pub volume_fraction: f64,
     /// Touching contacts counted (over all snapshots).
     pub contacts: f64,
-    /// f' = ⟨f_i⟩ − ⟨f⟩ along the compressive, tensile and neutral axes [N] (Fig. 18).
+    /// f' = ⟨f_i⟩ − ⟨f⟩ along the compressive, tensile and neutral axes \[N\] (Fig. 18).
     pub f_prime_compressive: f64,
     pub f_prime_tensile: f64,
     pub f_prime_neutral: f64,
@@ -77,26 +77,26 @@ pub struct BandPdfs {
 /// Everything [`analyze`] derives, SI units.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Results {
-    /// Averaging window [s] and snapshots in it.
+    /// Averaging window \[s\] and snapshots in it.
     pub window: (f64, f64),
     pub snapshots: u64,
-    /// Filling height H used for z/H [m], mean diameter ⟨d⟩ [m], split radius Rs [m].
+    /// Filling height H used for z/H \[m\], mean diameter ⟨d⟩ \[m\], split radius Rs \[m\].
     pub fill_height: f64,
     pub mean_diameter: f64,
     pub split_radius: f64,
     /// Eq. (5) at every height with a fit.
     pub bands: Vec<BandAtHeight>,
-    /// The highest of them (the top surface, Fig. 6) and Rs − Rc there [m].
+    /// The highest of them (the top surface, Fig. 6) and Rs − Rc there \[m\].
     pub top: Option<BandAtHeight>,
     pub rs_minus_rc_top: Option<f64>,
     /// z/H range of the eq. (6) and (7) fits.
     pub fit_range: (f64, f64),
     /// Eq. (6): β ± error.
     pub beta: Option<(f64, f64)>,
-    /// Eq. (7): W_top ± error [m], γ ± error.
+    /// Eq. (7): W_top ± error \[m\], γ ± error.
     pub ries_width_top: Option<(f64, f64)>,
     pub ries_gamma: Option<(f64, f64)>,
-    /// ⟨f⟩ within two mean diameters of the bottom [N], f_m at δmax^p [N], Bo (eq. 4).
+    /// ⟨f⟩ within two mean diameters of the bottom \[N\], f_m at δmax^p \[N\], Bo (eq. 4).
     pub mean_force_bottom: f64,
     pub max_pull_off_force: f64,
     pub bond_number: f64,
@@ -121,7 +121,7 @@ pub fn radius_moments(p: &Particles) -> (f64, f64) {
     (a / n.max(1.0), a2 / n.max(1.0))
 }
 
-/// Analyzes averaged fields. `height` is the filling height H [m], `radii` the moments
+/// Analyzes averaged fields. `height` is the filling height H \[m\], `radii` the moments
 /// (⟨a⟩, ⟨a²⟩) of [`radius_moments`], `law` the contact law (for f_m), `fit_range` the
 /// z/H range of the eq. (6)-(7) fits.
 pub fn analyze(
@@ -381,13 +381,13 @@ pub fn format_pm(v: Option<(f64, f64)>, scale: f64) -> String {
 }
 
 impl Results {
-    /// Rs − Rc at the top [mm], as text.
+    /// Rs − Rc at the top \[mm\], as text.
     pub fn top_position_mm(&self) -> String {
         self.rs_minus_rc_top
             .map_or("n/a".into(), |v| format!("{:.2}", v * 1e3))
     }
 
-    /// W at the top with its error [mm], as text.
+    /// W at the top with its error \[mm\], as text.
     pub fn top_width_mm(&self) -> String {
         self.top.map_or("n/a".into(), |t| {
             format!("{:.2} ± {:.2}", t.width * 1e3, t.width_error * 1e3)

@@ -39,7 +39,7 @@ pub const HIGH: f64 = 12.0;
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct ForceHistograms {
     pub grid: Grid,
-    /// Force unit of the histogram [N]; 0 until the first snapshot.
+    /// Force unit of the histogram \[N\]; 0 until the first snapshot.
     pub f_ref: f64,
     /// counts[((bin·4 + class)·BINS + h)]
     counts: Vec<f64>,
@@ -51,10 +51,10 @@ pub struct ForceHistograms {
 /// Aggregated distribution of some bins and one class.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Distribution {
-    /// Contacts counted and their mean force ⟨f⟩ [N].
+    /// Contacts counted and their mean force ⟨f⟩ \[N\].
     pub contacts: f64,
     pub mean_force: f64,
-    /// Most attractive force seen (lower edge of the lowest occupied bin) [N]; 0 if none.
+    /// Most attractive force seen (lower edge of the lowest occupied bin) \[N\]; 0 if none.
     pub most_attractive: f64,
     /// Histogram: bin centres in f* = f/⟨f_all⟩, PDF values, raw counts.
     pub f_star: Vec<f64>,

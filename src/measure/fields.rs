@@ -22,13 +22,13 @@ const STRESS_SAMPLES: usize = 8;
 /// The (r, z) grid of the toroidal bins.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Grid {
-    /// Inner edge of the first radial bin [m].
+    /// Inner edge of the first radial bin \[m\].
     pub r0: f64,
-    /// Bin size Δr = Δz [m].
+    /// Bin size Δr = Δz \[m\].
     pub size: f64,
     pub nr: usize,
     pub nz: usize,
-    /// Opening angle of the wedge [rad] (bin volumes).
+    /// Opening angle of the wedge \[rad\] (bin volumes).
     pub opening: f64,
 }
 
@@ -61,7 +61,7 @@ impl Grid {
         self.len() == 0
     }
 
-    /// Centre (r, z) of bin `k` [m].
+    /// Centre (r, z) of bin `k` \[m\].
     pub fn centre(&self, k: usize) -> (f64, f64) {
         let (ir, iz) = (k % self.nr, k / self.nr);
         (
@@ -70,7 +70,7 @@ impl Grid {
         )
     }
 
-    /// Volume of bin `k` in the wedge [m³].
+    /// Volume of bin `k` in the wedge \[m³\].
     pub fn volume(&self, k: usize) -> f64 {
         let (r, _) = self.centre(k);
         let (a, b) = (r - 0.5 * self.size, r + 0.5 * self.size);
@@ -84,7 +84,7 @@ pub struct FieldAverage {
     pub grid: Grid,
     /// Snapshots added.
     pub snapshots: u64,
-    /// Simulated times of the first and last snapshot [s].
+    /// Simulated times of the first and last snapshot \[s\].
     pub window: (f64, f64),
     solid_volume: Vec<f64>,
     mass: Vec<f64>,
@@ -109,27 +109,27 @@ pub struct FieldAverage {
 /// Time-averaged fields of one bin.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct BinFields {
-    /// Bin centre [m].
+    /// Bin centre \[m\].
     pub r: f64,
     pub z: f64,
     /// Solid volume fraction φ.
     pub volume_fraction: f64,
     /// Mass-weighted angular velocity over the wall's, ω/Ω (0 if Ω = 0).
     pub omega: f64,
-    /// Pressure p = tr(σ)/3 from the contact stress σ = Σ f ⊗ l / V [Pa] (normal forces).
+    /// Pressure p = tr(σ)/3 from the contact stress σ = Σ f ⊗ l / V \[Pa\] (normal forces).
     pub pressure: f64,
-    /// Vertical normal stress σ_zz [Pa], which balances the weight above.
+    /// Vertical normal stress σ_zz \[Pa\], which balances the weight above.
     pub vertical_stress: f64,
     /// Contact ends per mobile particle.
     pub coordination: f64,
-    /// Mean normal force of touching contacts ⟨f⟩ [N] (hysteretic, signed).
+    /// Mean normal force of touching contacts ⟨f⟩ \[N\] (hysteretic, signed).
     pub mean_force: f64,
     pub mean_positive_force: f64,
     pub mean_negative_force: f64,
     /// Fractions of touching contacts with positive and negative normal force.
     pub positive_fraction: f64,
     pub negative_fraction: f64,
-    /// Mean overlap of touching contacts [m].
+    /// Mean overlap of touching contacts \[m\].
     pub mean_overlap: f64,
     /// Particle samples (mobile particles × snapshots) in the bin.
     pub samples: f64,

@@ -183,11 +183,11 @@ fn numeric_gradient(f: impl Fn(&[f64]) -> f64, p: &[f64], g: &mut [f64]) {
 }
 
 /// Unger's eq. (6): the height z at which the band centre is at Rc,
-/// z = H − Rc·{1 − (Rs/Rc)·[1 − (H/Rs)^β]}^{1/β}; x = Rc [m], parameter [β].
+/// z = H − Rc·{1 − (Rs/Rc)·[1 − (H/Rs)^β]}^{1/β}; x = Rc \[m\], parameter \[β\].
 pub struct UngerPosition {
-    /// Filling height H [m].
+    /// Filling height H \[m\].
     pub height: f64,
-    /// Split radius Rs [m].
+    /// Split radius Rs \[m\].
     pub split: f64,
 }
 

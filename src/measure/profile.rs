@@ -24,13 +24,13 @@ struct Sums {
 pub struct SurfaceProfile {
     r_min: f64,
     bin_width: f64,
-    /// Thickness of the surface layer [m].
+    /// Thickness of the surface layer \[m\].
     pub depth: f64,
     window: usize,
     snapshots: VecDeque<Sums>,
 }
 
-/// A time-averaged profile: bin centres r [m], ω/Ω, its standard error, sample counts.
+/// A time-averaged profile: bin centres r \[m\], ω/Ω, its standard error, sample counts.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Profile {
     pub r: Vec<f64>,

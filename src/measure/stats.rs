@@ -7,26 +7,26 @@ use crate::simulation::Simulation;
 /// Scalars of one snapshot.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Stats {
-    /// Kinetic energy of the mobile particles [J].
+    /// Kinetic energy of the mobile particles \[J\].
     pub kinetic_energy: f64,
     /// Touching contacts per mobile particle.
     pub coordination: f64,
     /// Fraction of touching contacts with a negative (attractive) normal force.
     pub attractive_fraction: f64,
-    /// Mean normal force per contact within two mean diameters of the bottom [N].
+    /// Mean normal force per contact within two mean diameters of the bottom \[N\].
     pub mean_force_bottom: f64,
     /// f_m / ⟨f⟩ with ⟨f⟩ = `mean_force_bottom` (eq. 4).
     pub bond_number: f64,
 }
 
 /// Global Bond number, eq. (4): the largest pull-off force of the law (δmax = δmax^p) for two
-/// particles of the mean radius, over the mean contact force `mean_force` [N].
+/// particles of the mean radius, over the mean contact force `mean_force` \[N\].
 pub fn global_bond_number(law: &ContactLaw, mean_radius: f64, mean_force: f64) -> f64 {
     // d_eff = 2·a·a/(a + a) = a for two mean particles.
     law.max_pull_off_force(mean_radius) / mean_force
 }
 
-/// Scalars of the current state; `mean_radius` [m] sets the bottom layer and f_m.
+/// Scalars of the current state; `mean_radius` \[m\] sets the bottom layer and f_m.
 pub fn stats(sim: &Simulation, mean_radius: f64) -> Stats {
     let p = &sim.particles;
     let layer = 4.0 * mean_radius;

@@ -19,9 +19,9 @@ pub const FIG4_OMEGA: f64 = 0.01;
 #[derive(Clone, Debug)]
 pub struct Scene {
     pub cell: Cell,
-    /// Filling height [m] (for drawing the cylinders).
+    /// Filling height \[m\] (for drawing the cylinders).
     pub height: f64,
-    /// Glued wall particles: centres [m], radii [m], turning with the outer wall or not.
+    /// Glued wall particles: centres \[m\], radii \[m\], turning with the outer wall or not.
     pub glued_positions: Vec<[f32; 3]>,
     pub glued_radii: Vec<f32>,
     pub glued_turning: Vec<bool>,
@@ -36,7 +36,7 @@ pub struct Segment {
     pub markdown: String,
     /// Colour-class limits of Fig. 4, scaled to this segment's Ω [m/s].
     pub rate_thresholds: [f64; 3],
-    /// Simulated time [s] and step at which the segment starts.
+    /// Simulated time \[s\] and step at which the segment starts.
     pub start_time: f64,
     pub start_step: u64,
 }
@@ -46,7 +46,7 @@ pub struct Segment {
 pub struct ForceNetwork {
     pub start: Vec<[f32; 3]>,
     pub end: Vec<[f32; 3]>,
-    /// Signed normal force [N], positive repulsive.
+    /// Signed normal force \[N\], positive repulsive.
     pub force: Vec<f32>,
     /// Contacts that were left out to keep the frame small.
     pub decimated: usize,
@@ -55,10 +55,10 @@ pub struct ForceNetwork {
 /// One snapshot of the run.
 #[derive(Clone, Debug)]
 pub struct Frame {
-    /// Simulated time [s].
+    /// Simulated time \[s\].
     pub time: f64,
     pub step: u64,
-    /// Mobile particles: centres [m], radii [m], azimuthal displacement rate r·dφ/dt [m/s].
+    /// Mobile particles: centres \[m\], radii \[m\], azimuthal displacement rate r·dφ/dt [m/s].
     pub positions: Vec<[f32; 3]>,
     pub radii: Vec<f32>,
     pub azimuthal_rate: Vec<f32>,
@@ -74,7 +74,7 @@ pub struct Frame {
 /// What the force network of a frame should hold.
 #[derive(Clone, Copy, Debug)]
 pub struct ForceOptions {
-    /// Keep only contacts whose midpoint height lies in [zmin, zmax] [m].
+    /// Keep only contacts whose midpoint height lies in [zmin, zmax] \[m\].
     pub slab: Option<(f64, f64)>,
     /// At most this many segments (every k-th contact is kept beyond it).
     pub max_segments: usize,

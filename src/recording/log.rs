@@ -35,11 +35,11 @@ pub const STEP: &str = "step";
 
 /// Entity paths of the recording.
 pub mod paths {
-    /// Mobile particles, Points3D with true radii, Fig. 4 colours [m].
+    /// Mobile particles, Points3D with true radii, Fig. 4 colours \[m\].
     pub const PARTICLES: &str = "particles";
-    /// Repulsive contacts (f >= 0), LineStrips3D [m].
+    /// Repulsive contacts (f >= 0), LineStrips3D \[m\].
     pub const FORCES_POSITIVE: &str = "forces/positive";
-    /// Attractive contacts (f < 0), LineStrips3D [m].
+    /// Attractive contacts (f < 0), LineStrips3D \[m\].
     pub const FORCES_NEGATIVE: &str = "forces/negative";
     /// Surface profile as LineStrips2D: strip 0 the data, strip 1 the eq. (5) fit;
     /// x = r/⟨d⟩, y = ω/Ω.
@@ -48,9 +48,9 @@ pub mod paths {
     pub const PROFILE_BARS: &str = "profiles/bars/measured";
     /// The eq. (5) fit at the bin centres, as narrow bars over the measured ones.
     pub const PROFILE_FIT_BARS: &str = "profiles/bars/fit";
-    /// Band centre Rc of the fit [mm].
+    /// Band centre Rc of the fit \[mm\].
     pub const BAND_RC: &str = "profiles/rc";
-    /// Band width W of the fit [mm].
+    /// Band width W of the fit \[mm\].
     pub const BAND_WIDTH: &str = "profiles/width";
     /// Stats scalars, one entity each under `stats/`.
     pub const KINETIC_ENERGY: &str = "stats/kinetic_energy";
@@ -67,7 +67,7 @@ pub mod paths {
     pub const CELL_SPLIT: &str = "cell/split";
     /// Outlines of the two periodic planes (wedges only).
     pub const CELL_PERIODIC: &str = "cell/periodic_planes";
-    /// Glued wall particles, Points3D with true radii [m].
+    /// Glued wall particles, Points3D with true radii \[m\].
     pub const GLUED: &str = "walls/glued";
     /// The segment's parameters (Markdown), one document per segment.
     pub const PARAMETERS: &str = "run/parameters";
@@ -229,7 +229,7 @@ fn blueprint() -> Blueprint {
 }
 
 /// Points of an arc of radius `r` at height `z` over the wedge [0, Θ] (a closed circle for the
-/// whole ring) [m].
+/// whole ring) \[m\].
 fn arc(r: f64, z: f64, opening: f64) -> Vec<[f32; 3]> {
     let opening = opening.min(TAU);
     let n = ((96.0 * opening / TAU).ceil() as usize).max(8);
@@ -241,7 +241,7 @@ fn arc(r: f64, z: f64, opening: f64) -> Vec<[f32; 3]> {
         .collect()
 }
 
-/// A vertical segment at radius `r`, azimuth `t`, from z = 0 to z = `h` [m].
+/// A vertical segment at radius `r`, azimuth `t`, from z = 0 to z = `h` \[m\].
 fn vertical(r: f64, t: f64, h: f64) -> Vec<[f32; 3]> {
     let (x, y) = ((r * t.cos()) as f32, (r * t.sin()) as f32);
     vec![[x, y, 0.0], [x, y, h as f32]]
@@ -382,7 +382,7 @@ pub fn log_frame(rec: &RecordingStream, frame: &Frame, segment: &Segment) -> any
     Ok(())
 }
 
-/// Mean particle diameter [m]; 1 mm if there are no particles (x then reads as r in mm).
+/// Mean particle diameter \[m\]; 1 mm if there are no particles (x then reads as r in mm).
 fn mean_diameter(radii: &[f32]) -> f64 {
     let d = 2.0 * radii.iter().map(|&a| f64::from(a)).sum::<f64>() / radii.len() as f64;
     if d.is_finite() && d > 0.0 { d } else { 1e-3 }
@@ -456,7 +456,7 @@ fn band_curve(fit: &BandFit, r: f64) -> f64 {
     fit.a1 + fit.a2 * libm::erf((r - fit.rc) / fit.width.max(f64::MIN_POSITIVE))
 }
 
-/// Logs the surface profile against x = r/`d` (`d` the mean diameter [m]) and its fit.
+/// Logs the surface profile against x = r/`d` (`d` the mean diameter \[m\]) and its fit.
 fn log_profile(
     rec: &RecordingStream,
     profile: &Profile,

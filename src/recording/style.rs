@@ -36,14 +36,14 @@ pub const FORCE_STRONG_NEGATIVE: [u8; 4] = [35, 75, 230, 255];
 /// Weak contacts of either sign: grey, slightly transparent so that strong chains stand out.
 pub const FORCE_WEAK: [u8; 4] = [150, 150, 150, 150];
 
-/// Radius of a force segment carrying the mean force of its sign [m].
+/// Radius of a force segment carrying the mean force of its sign \[m\].
 pub const FORCE_RADIUS_MEAN: f32 = 0.12e-3;
-/// Thinnest force segment [m]: still visible next to ~1 mm particles.
+/// Thinnest force segment \[m\]: still visible next to ~1 mm particles.
 pub const FORCE_RADIUS_MIN: f32 = 0.05e-3;
-/// Thickest force segment [m]: a fraction of a particle radius, so the network stays readable.
+/// Thickest force segment \[m\]: a fraction of a particle radius, so the network stays readable.
 pub const FORCE_RADIUS_MAX: f32 = 0.5e-3;
 
-/// Radius [m] of a force segment carrying `ratio` = |f| / mean |f| of its sign: linear in the
+/// Radius \[m\] of a force segment carrying `ratio` = |f| / mean |f| of its sign: linear in the
 /// ratio, clamped to [`FORCE_RADIUS_MIN`, `FORCE_RADIUS_MAX`].
 pub fn force_radius(ratio: f32) -> f32 {
     if ratio.is_nan() {
