@@ -488,15 +488,8 @@ mod tests {
     fn lane_kernel_matches_the_scalar_pair_bits() {
         let cell = Cell::new(0.01, 0.02, 0.03, 30f64.to_radians());
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
-        let mut p = Particles::default();
-        for _ in 0..1500 {
-            let (r, t) = (
-                rng.random_range(0.0115..0.0285),
-                rng.random_range(0.0..cell.opening),
-            );
-            let x = DVec3::new(r * t.cos(), r * t.sin(), rng.random_range(0.001..0.005));
-            p.push(x, rng.random_range(4e-4..8e-4), 2000.0);
-        }
+        let mut p =
+            Particles::random_in_wedge(1500, cell.opening, 0.0115..0.0285, 0.001..0.005, &mut rng);
         let v = |rng: &mut rand_chacha::ChaCha8Rng| {
             DVec3::new(rng.random(), rng.random(), rng.random()) - 0.5
         };

@@ -86,3 +86,25 @@ impl Particles {
         }
     }
 }
+
+#[cfg(test)]
+impl Particles {
+    /// `count` mobile particles of radius 0.4-0.8 mm (2000 kg/m³) at random places of a
+    /// wedge of `opening` \[rad\], radii in `r` and heights in `z` \[m\], overlapping freely:
+    /// the random packings of unit tests.
+    pub fn random_in_wedge(
+        count: usize,
+        opening: f64,
+        r: std::ops::Range<f64>,
+        z: std::ops::Range<f64>,
+        rng: &mut impl rand::Rng,
+    ) -> Self {
+        let mut p = Self::default();
+        for _ in 0..count {
+            let (r, t) = (rng.random_range(r.clone()), rng.random_range(0.0..opening));
+            let x = DVec3::new(r * t.cos(), r * t.sin(), rng.random_range(z.clone()));
+            p.push(x, rng.random_range(4e-4..8e-4), 2000.0);
+        }
+        p
+    }
+}

@@ -409,22 +409,14 @@ impl Simulation {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use rand::{Rng, SeedableRng};
+    use rand::SeedableRng;
 
     /// A random, overlapping packing of a 30° wedge under gravity, with friction and
     /// adhesion: every branch of the step is exercised.
     fn packing() -> Simulation {
         let cell = Cell::new(0.01, 0.02, 0.03, 30f64.to_radians());
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
-        let mut p = Particles::default();
-        for _ in 0..800 {
-            let (r, t) = (
-                rng.random_range(0.011..0.029),
-                rng.random_range(0.0..cell.opening),
-            );
-            let x = DVec3::new(r * t.cos(), r * t.sin(), rng.random_range(0.001..0.004));
-            p.push(x, rng.random_range(4e-4..8e-4), 2000.0);
-        }
+        let p = Particles::random_in_wedge(800, cell.opening, 0.011..0.029, 0.001..0.004, &mut rng);
         let law = ContactLaw {
             k1: 100.0,
             kp: 500.0,
