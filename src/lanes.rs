@@ -11,6 +11,9 @@ use glam::DVec3;
 
 pub use imp::{Lanes, Mask};
 
+#[cfg(not(all(target_arch = "x86_64", target_feature = "avx512f")))]
+use portable as imp;
+
 /// Contacts evaluated together.
 pub const LANES: usize = 8;
 
@@ -167,8 +170,10 @@ mod imp {
     binary!(Div, div, _mm512_div_pd);
 }
 
-#[cfg(not(all(target_arch = "x86_64", target_feature = "avx512f")))]
-mod imp {
+/// The lanes where the build does not target AVX-512; compiled for the tests everywhere,
+/// so that a native build checks it against the AVX-512 lanes.
+#[cfg(any(test, not(all(target_arch = "x86_64", target_feature = "avx512f"))))]
+mod portable {
     use wide::{CmpGe, CmpGt, CmpLt, f64x4};
 
     use super::LANES;
@@ -558,6 +563,60 @@ mod tests {
             }
             assert_eq!(lt[l] == 1.0, a[l] < b[l]);
             assert_eq!(ge[l] == 1.0, a[l] >= b[l]);
+        }
+    }
+
+    /// The portable lanes (two `f64x4`) give the bits of the lanes in use, operation by
+    /// operation: on an AVX-512 build this checks the fallback that other machines run.
+    #[test]
+    fn portable_lanes_give_the_bits_of_the_lanes_in_use() {
+        use super::portable;
+        let (a, b) = (scalars(0.2), scalars(4.1));
+        let (va, vb) = (Lanes::new(a), Lanes::new(b));
+        let (pa, pb) = (portable::Lanes::new(a), portable::Lanes::new(b));
+        let bits = |v: [f64; LANES]| v.map(f64::to_bits);
+        let pairs = [
+            ((va + vb).to_array(), (pa + pb).to_array()),
+            ((va - vb).to_array(), (pa - pb).to_array()),
+            ((va * vb).to_array(), (pa * pb).to_array()),
+            ((va / vb).to_array(), (pa / pb).to_array()),
+            ((va * va).sqrt().to_array(), (pa * pa).sqrt().to_array()),
+            (va.min(vb).to_array(), pa.min(pb).to_array()),
+            (va.max(vb).to_array(), pa.max(pb).to_array()),
+            ((-va).to_array(), (-pa).to_array()),
+        ];
+        for (got, want) in pairs {
+            assert_eq!(bits(got), bits(want));
+        }
+        let (one, zero) = (Lanes::splat(1.0), Lanes::splat(0.0));
+        let (p_one, p_zero) = (portable::Lanes::splat(1.0), portable::Lanes::splat(0.0));
+        let masks = [
+            (va.cmp_lt(vb), pa.cmp_lt(pb)),
+            (va.cmp_gt(vb), pa.cmp_gt(pb)),
+            (
+                va.cmp_ge(vb).and(Mask::first(3)),
+                pa.cmp_ge(pb).and(portable::Mask::first(3)),
+            ),
+        ];
+        for (m, pm) in masks {
+            assert_eq!(
+                bits(m.blend(one, zero).to_array()),
+                bits(pm.blend(p_one, p_zero).to_array())
+            );
+            assert_eq!(
+                bits(va.masked(m).to_array()),
+                bits(pa.masked(pm).to_array())
+            );
+        }
+        for count in 0..=LANES {
+            let (mut s, mut ps) = ([7.0; LANES], [7.0; LANES]);
+            Lanes::load(&b, count).store(&mut s, count);
+            portable::Lanes::load(&b, count).store(&mut ps, count);
+            assert_eq!(bits(s), bits(ps));
+            assert_eq!(
+                bits(Lanes::load(&b, count).to_array()),
+                bits(portable::Lanes::load(&b, count).to_array())
+            );
         }
     }
 
