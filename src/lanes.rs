@@ -1,7 +1,7 @@
 //! Eight contacts at once: f64 lanes, masks over them, and 3-vectors of lanes.
 //!
-//! Each contact is one long chain of square roots and divisions: independent contacts in
-//! the lanes of one instruction stream keep several chains in flight. On a host with
+//! The pair kernel evaluates the contacts of consecutive list pairs in the lanes of one
+//! instruction stream, so each arithmetic instruction serves eight contacts. On a host with
 //! AVX-512 (the build targets the host CPU, `.cargo/config.toml`) a [`Lanes`] is one
 //! 512-bit register and a [`Mask`] one mask register; elsewhere both are two `wide::f64x4`.
 //! Every operation here is the IEEE operation of the scalar code (`glam::DVec3`) in the
