@@ -178,6 +178,12 @@ mod portable {
 
     use super::LANES;
 
+    /// `f` on the low halves, then on the high halves.
+    #[inline(always)]
+    fn halves<T>(a: [f64x4; 2], b: [f64x4; 2], f: impl Fn(f64x4, f64x4) -> T) -> [T; 2] {
+        [f(a[0], b[0]), f(a[1], b[1])]
+    }
+
     /// Eight f64 lanes, two `f64x4` (low lanes first).
     #[derive(Clone, Copy)]
     pub struct Lanes([f64x4; 2]);
@@ -213,33 +219,33 @@ mod portable {
 
         #[inline(always)]
         pub fn min(self, o: Self) -> Self {
-            Self([self.0[0].min(o.0[0]), self.0[1].min(o.0[1])])
+            Self(halves(self.0, o.0, f64x4::min))
         }
 
         #[inline(always)]
         pub fn max(self, o: Self) -> Self {
-            Self([self.0[0].max(o.0[0]), self.0[1].max(o.0[1])])
+            Self(halves(self.0, o.0, f64x4::max))
         }
 
         #[inline(always)]
         pub fn cmp_lt(self, o: Self) -> Mask {
-            Mask([self.0[0].cmp_lt(o.0[0]), self.0[1].cmp_lt(o.0[1])])
+            Mask(halves(self.0, o.0, |a, b| a.cmp_lt(b)))
         }
 
         #[inline(always)]
         pub fn cmp_gt(self, o: Self) -> Mask {
-            Mask([self.0[0].cmp_gt(o.0[0]), self.0[1].cmp_gt(o.0[1])])
+            Mask(halves(self.0, o.0, |a, b| a.cmp_gt(b)))
         }
 
         #[inline(always)]
         pub fn cmp_ge(self, o: Self) -> Mask {
-            Mask([self.0[0].cmp_ge(o.0[0]), self.0[1].cmp_ge(o.0[1])])
+            Mask(halves(self.0, o.0, |a, b| a.cmp_ge(b)))
         }
 
         /// The value where `mask` is set, +0 elsewhere (one AND).
         #[inline(always)]
         pub fn masked(self, mask: Mask) -> Self {
-            Self([self.0[0] & mask.0[0], self.0[1] & mask.0[1]])
+            Self(halves(self.0, mask.0, |a, m| a & m))
         }
 
         /// `s[l]` in the first `count` lanes, +0 in the others.
@@ -276,7 +282,7 @@ mod portable {
 
         #[inline(always)]
         pub fn and(self, o: Self) -> Self {
-            Self([self.0[0] & o.0[0], self.0[1] & o.0[1]])
+            Self(halves(self.0, o.0, |a, b| a & b))
         }
     }
 
@@ -286,7 +292,7 @@ mod portable {
                 type Output = Self;
                 #[inline(always)]
                 fn $method(self, o: Self) -> Self {
-                    Self([self.0[0].$method(o.0[0]), self.0[1].$method(o.0[1])])
+                    Self(halves(self.0, o.0, |a, b| a.$method(b)))
                 }
             }
         };
