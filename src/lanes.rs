@@ -248,18 +248,30 @@ mod portable {
             Self(halves(self.0, mask.0, |a, m| a & m))
         }
 
-        /// `s[l]` in the first `count` lanes, +0 in the others.
+        /// `s[l]` in the first `count` lanes, +0 in the others. Only a block's last group
+        /// is short, so full groups take a predictable branch to two plain loads instead
+        /// of a copy of variable length.
         #[inline(always)]
         pub fn load(s: &[f64], count: usize) -> Self {
             let mut v = [0.0; LANES];
-            v[..count].copy_from_slice(&s[..count]);
+            if count == LANES {
+                v.copy_from_slice(&s[..LANES]);
+            } else {
+                v[..count].copy_from_slice(&s[..count]);
+            }
             Self::new(v)
         }
 
-        /// Writes the first `count` lanes to `s[..count]`.
+        /// Writes the first `count` lanes to `s[..count]` (full groups without a copy of
+        /// variable length, as in `load`).
         #[inline(always)]
         pub fn store(self, s: &mut [f64], count: usize) {
-            s[..count].copy_from_slice(&self.to_array()[..count]);
+            let v = self.to_array();
+            if count == LANES {
+                s[..LANES].copy_from_slice(&v);
+            } else {
+                s[..count].copy_from_slice(&v[..count]);
+            }
         }
     }
 
