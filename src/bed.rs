@@ -23,8 +23,9 @@ pub fn bed_key(params: &Params) -> u64 {
     p.name = String::new();
     p.record = Default::default();
     // The preparation's own version: bump it when preparing the same parameters gives a
-    // different bed (2: particles numbered along a Morton curve), so old caches are not used.
-    let text = format!("bed v2\n{}", toml::to_string(&p).expect("params serialize"));
+    // different bed (2: particles numbered along a Morton curve; 3: large beds renumbered at
+    // every rebuild, and particles carry their identity), so old caches are not used.
+    let text = format!("bed v3\n{}", toml::to_string(&p).expect("params serialize"));
     fnv1a(text.as_bytes())
 }
 

@@ -392,6 +392,7 @@ pub fn compute_forces(
         mass,
         kind,
         wall_contacts,
+        ..
     } = particles;
     {
         let (pos, vel, ang_vel, radius) = (&pos[..], &vel[..], &ang_vel[..], &radius[..]);
@@ -507,7 +508,7 @@ mod tests {
             gamma_t: 5e-4,
             mu: 0.5,
         };
-        let mut list = NeighborList::build(&p, &cell, 1e-4, None, &vec![0; p.len()]);
+        let mut list = NeighborList::build(&p, &cell, 1e-4, None);
         let ds_per_d = law.delta_star_per_diameter();
         for k in 0..list.pairs.len() {
             let s = ContactState {

@@ -15,6 +15,7 @@ pub mod integrator;
 pub mod lanes;
 pub mod measure;
 pub mod neighbor;
+pub mod ordering;
 pub mod params;
 pub mod particles;
 pub mod prepare;

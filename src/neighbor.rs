@@ -69,6 +69,18 @@ pub struct NeighborList {
     pub skin: f64,
 }
 
+/// An old list and how the particles moved since it was built: what
+/// [`NeighborList::build`] needs to carry the contact history over.
+pub struct Carry<'a> {
+    pub old: &'a NeighborList,
+    /// `shifts[p]`: the image shift by which particle p (old numbering) was wrapped since
+    /// `old` was built (x_new = R(shift·Θ)·x_old); zeros if nothing wrapped.
+    pub shifts: &'a [i8],
+    /// `new_index[p]`: the new number of particle p if the particles were renumbered
+    /// ([`crate::particles::Particles::permute`]).
+    pub new_index: Option<&'a [u32]>,
+}
+
 /// `second_slot` of a pair whose partners lie in one block (no slot).
 pub const IN_BLOCK: u32 = u32::MAX;
 
@@ -104,17 +116,9 @@ impl NeighborList {
         }
     }
 
-    /// Builds the list for the current positions, carrying over the history of `old`.
-    ///
-    /// `shifts[p]` is the image shift by which particle p was wrapped since `old` was
-    /// built (x_new = R(shift·Θ)·x_old); pass zeros if nothing wrapped.
-    pub fn build(
-        particles: &Particles,
-        cell: &Cell,
-        skin: f64,
-        old: Option<&NeighborList>,
-        shifts: &[i8],
-    ) -> Self {
+    /// Builds the list for the current positions, carrying over the history of an old
+    /// list if given.
+    pub fn build(particles: &Particles, cell: &Cell, skin: f64, carry: Option<Carry>) -> Self {
         let mut pairs = candidate_pairs(particles, cell, skin);
         pairs.par_sort_unstable();
         let n = particles.len();
@@ -127,8 +131,8 @@ impl NeighborList {
                 2.0 * a * b / (a + b)
             })
             .collect();
-        if let Some(old) = old {
-            carry_history(old, cell, shifts, &pairs, &mut states);
+        if let Some(carry) = carry {
+            carry_history(&carry, cell, &pairs, &mut states);
         }
         let block = block_size(n);
         let crosses = |p: &Pair| p.i as usize / block != p.j as usize / block;
@@ -349,17 +353,18 @@ impl Grid {
     }
 }
 
-/// Moves the history of `old`'s active contacts onto `pairs` (sorted).
+/// Moves the history of the old list's active contacts onto `pairs` (sorted).
 ///
 /// A wrap of particle i by shift u_i turns the contact i–R(kΘ)j into i–R((k+u_i−u_j)Θ)j, and
-/// rotates i's frame (in which the tangential spring is stored) by R(u_i·Θ).
-fn carry_history(
-    old: &NeighborList,
-    cell: &Cell,
-    shifts: &[i8],
-    pairs: &[Pair],
-    states: &mut ContactStates,
-) {
+/// rotates i's frame (in which the tangential spring is stored) by R(u_i·Θ). A renumbering
+/// that puts j before i makes the same contact j–R(−kΘ)i, whose spring, seen from j and
+/// in j's frame, is −R(−kΘ)·ξ (the tangential force on j is minus the one on i).
+fn carry_history(carry: &Carry, cell: &Cell, pairs: &[Pair], states: &mut ContactStates) {
+    let Carry {
+        old,
+        shifts,
+        new_index,
+    } = *carry;
     let mut moved: Vec<(Pair, ContactState)> = old
         .pairs
         .iter()
@@ -367,14 +372,21 @@ fn carry_history(
         .filter(|(_, s)| s.is_active())
         .map(|(p, mut s)| {
             let (ui, uj) = (shifts[p.i as usize], shifts[p.j as usize]);
-            let key = Pair {
-                i: p.i,
-                j: p.j,
-                image: p.image + ui - uj,
-            };
+            let image = p.image + ui - uj;
             if ui != 0 {
                 s.xi = cell.image(ui).apply(s.xi);
             }
+            let (a, b) = new_index.map_or((p.i, p.j), |n| (n[p.i as usize], n[p.j as usize]));
+            let key = if a < b {
+                Pair { i: a, j: b, image }
+            } else {
+                s.xi = -cell.image(-image).apply(s.xi);
+                Pair {
+                    i: b,
+                    j: a,
+                    image: -image,
+                }
+            };
             (key, s)
         })
         .collect();

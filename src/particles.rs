@@ -37,6 +37,9 @@ pub struct Particles {
     pub kind: Vec<Kind>,
     /// History of the contact with each wall, in [`Wall::ALL`] order.
     pub wall_contacts: Vec<[ContactState; 3]>,
+    /// Each particle's number at insertion: its identity, kept when large beds are
+    /// renumbered in space order ([`Particles::permute`]), e.g. for the recording.
+    pub id: Vec<u32>,
 }
 
 impl Particles {
@@ -60,6 +63,43 @@ impl Particles {
             .push(density * 4.0 / 3.0 * std::f64::consts::PI * radius.powi(3));
         self.kind.push(Kind::Mobile);
         self.wall_contacts.push([ContactState::default(); 3]);
+        self.id.push(self.id.len() as u32);
+    }
+
+    /// Renumbers the particles: particle `order[k]` becomes particle k.
+    pub fn permute(&mut self, order: &[u32]) {
+        fn gather<T: Copy>(v: &mut Vec<T>, order: &[u32]) {
+            *v = order.iter().map(|&o| v[o as usize]).collect();
+        }
+        assert_eq!(order.len(), self.len(), "a permutation of all particles");
+        // Destructured, so that a new field cannot be forgotten here.
+        let Particles {
+            pos,
+            vel,
+            ang_vel,
+            force,
+            torque,
+            radius,
+            mass,
+            kind,
+            wall_contacts,
+            id,
+        } = self;
+        gather(pos, order);
+        gather(vel, order);
+        gather(ang_vel, order);
+        gather(force, order);
+        gather(torque, order);
+        gather(radius, order);
+        gather(mass, order);
+        gather(kind, order);
+        gather(wall_contacts, order);
+        gather(id, order);
+    }
+
+    /// The current index of each identity: `index_of_id()[id] = particle`.
+    pub fn index_of_id(&self) -> Vec<u32> {
+        crate::ordering::inverse(&self.id)
     }
 
     /// Moment of inertia of a solid sphere, 2/5·m·a² [kg m²].

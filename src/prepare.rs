@@ -7,6 +7,7 @@ use rand_chacha::ChaCha8Rng;
 
 use crate::forces::Environment;
 use crate::geometry::{Cell, Wall};
+use crate::ordering::morton;
 use crate::params::{Derived, Params};
 use crate::particles::{Kind, Particles};
 use crate::simulation::Simulation;
@@ -99,19 +100,6 @@ pub fn insert(params: &Params, derived: &Derived, cell: &Cell) -> Particles {
         particles.push(site + 2.0 * jitter * d, a, derived.density);
     }
     particles
-}
-
-/// Interleaves the low 21 bits of three lattice indices (Morton / Z-order code).
-fn morton(x: u64, y: u64, z: u64) -> u64 {
-    fn spread(v: u64) -> u64 {
-        let mut v = v & 0x1f_ffff;
-        v = (v | v << 32) & 0x001f_0000_0000_ffff;
-        v = (v | v << 16) & 0x001f_0000_ff00_00ff;
-        v = (v | v << 8) & 0x100f_00f0_0f00_f00f;
-        v = (v | v << 4) & 0x10c3_0c30_c30c_30c3;
-        (v | v << 2) & 0x1249_2492_4924_9249
-    }
-    spread(x) | spread(y) << 1 | spread(z) << 2
 }
 
 /// Settles a freshly inserted bed without cohesion or rotation, with background damping
@@ -241,20 +229,4 @@ pub fn start_shear(sim: &mut Simulation, params: &Params) {
         }
     }
     sim.refresh_forces();
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn morton_interleaves_bits() {
-        assert_eq!(morton(1, 0, 0), 0b001);
-        assert_eq!(morton(0, 1, 0), 0b010);
-        assert_eq!(morton(0, 0, 1), 0b100);
-        assert_eq!(morton(3, 3, 3), 0b111_111);
-        assert_eq!(morton(0x1f_ffff, 0, 0), 0x1249_2492_4924_9249);
-        // The curve visits a 2×2×2 block before the next one.
-        assert!(morton(1, 1, 1) < morton(2, 0, 0));
-    }
 }

@@ -7,7 +7,8 @@ use crate::contact::ContactLaw;
 use crate::forces::{Environment, PairForce, Reaction, compute_forces};
 use crate::geometry::Cell;
 use crate::integrator::{Drift, kick_drift};
-use crate::neighbor::NeighborList;
+use crate::neighbor::{Carry, NeighborList};
+use crate::ordering::{self, RENUMBER_MIN};
 use crate::particles::{Kind, Particles};
 
 /// Particles, walls, contact law and contact history, advanced by velocity Verlet.
@@ -35,6 +36,17 @@ pub struct Simulation {
     pub rebuilds: u64,
 }
 
+/// How [`Simulation::rebuild_as`] numbers the particles.
+pub(crate) enum Numbering {
+    /// As they are.
+    Keep,
+    /// Along a Morton curve through space ([`ordering::morton_order`]).
+    Space,
+    /// `order[new] = old`, for tests of the renumbering itself.
+    #[cfg(test)]
+    Given(Vec<u32>),
+}
+
 /// A state that can no longer be trusted, found by [`Simulation::check_health`].
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 #[error(
@@ -43,6 +55,7 @@ pub struct Simulation {
 pub struct Instability {
     pub step: u64,
     pub time: f64,
+    /// The particle's identity ([`Particles::id`]), not its current index.
     pub particle: usize,
     pub what: String,
     pub cause: String,
@@ -86,7 +99,8 @@ impl Simulation {
         contacts: &[(crate::neighbor::Pair, crate::contact::ContactState)],
     ) -> Self {
         let mut sim = Self::unbuilt(cell, law, particles, env, dt, skin);
-        sim.rebuild();
+        // The saved history is keyed by the saved numbering, so that is kept here.
+        sim.rebuild_as(Numbering::Keep);
         sim.neighbors.restore(contacts);
         sim.recompute_pair_records();
         sim
@@ -230,9 +244,19 @@ impl Simulation {
         );
     }
 
-    /// Wraps particles back into the wedge (rotating their vectors) and rebuilds the
-    /// neighbour list, carrying the contact history over.
+    /// Wraps particles back into the wedge (rotating their vectors), renumbers a large bed
+    /// in space order ([`crate::ordering`]) and rebuilds the neighbour list, carrying the
+    /// contact history over.
     pub fn rebuild(&mut self) {
+        self.rebuild_as(if self.particles.len() >= RENUMBER_MIN {
+            Numbering::Space
+        } else {
+            Numbering::Keep
+        });
+    }
+
+    /// [`Self::rebuild`] with the given numbering.
+    pub(crate) fn rebuild_as(&mut self, numbering: Numbering) {
         let cell = &self.cell;
         let shifts: Vec<i8> = self
             .particles
@@ -254,8 +278,27 @@ impl Simulation {
                 }
             }
         }
-        let skin = self.neighbors.skin;
-        self.neighbors = NeighborList::build(p, cell, skin, Some(&self.neighbors), &shifts);
+        let order = match numbering {
+            Numbering::Keep => None,
+            // Cubes of a mean diameter hold about one particle each.
+            Numbering::Space if !p.is_empty() => {
+                let diameter = 2.0 * p.radius.iter().sum::<f64>() / p.len() as f64;
+                Some(ordering::morton_order(&p.pos, diameter))
+            }
+            Numbering::Space => None,
+            #[cfg(test)]
+            Numbering::Given(order) => Some(order),
+        };
+        let new_index = order.map(|order| {
+            p.permute(&order);
+            ordering::inverse(&order)
+        });
+        let carry = Carry {
+            old: &self.neighbors,
+            shifts: &shifts,
+            new_index: new_index.as_deref(),
+        };
+        self.neighbors = NeighborList::build(p, cell, self.neighbors.skin, Some(carry));
         self.records_at = None;
         self.rebuilds += 1;
     }
@@ -344,7 +387,7 @@ impl Simulation {
         let fail = |particle: usize, what: String, cause: &str| Instability {
             step: self.steps,
             time: self.time,
-            particle,
+            particle: p.id[particle] as usize,
             what,
             cause: cause.to_string(),
         };
@@ -414,9 +457,14 @@ mod tests {
     /// A random, overlapping packing of a 30° wedge under gravity, with friction and
     /// adhesion: every branch of the step is exercised.
     fn packing() -> Simulation {
+        packing_of(800, 0.004)
+    }
+
+    /// `count` particles at heights 1 mm to `top` \[m\], as [`packing`].
+    fn packing_of(count: usize, top: f64) -> Simulation {
         let cell = Cell::new(0.01, 0.02, 0.03, 30f64.to_radians());
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
-        let p = Particles::random_in_wedge(800, cell.opening, 0.011..0.029, 0.001..0.004, &mut rng);
+        let p = Particles::random_in_wedge(count, cell.opening, 0.011..0.029, 0.001..top, &mut rng);
         let law = ContactLaw {
             k1: 100.0,
             kp: 500.0,
@@ -464,5 +512,86 @@ mod tests {
             touching += (overlap > 0.0) as usize;
         }
         assert!(touching > 100, "{touching}");
+    }
+
+    /// Force and torque of every particle, by identity.
+    fn by_id(sim: &Simulation) -> Vec<(DVec3, DVec3)> {
+        let p = &sim.particles;
+        let index = p.index_of_id();
+        index
+            .iter()
+            .map(|&i| (p.force[i as usize], p.torque[i as usize]))
+            .collect()
+    }
+
+    /// Renumbering in reverse (which makes every pair's second partner its first) while
+    /// particles wrap across the periodic plane carries every contact's history over:
+    /// each particle then feels the force and torque it feels without renumbering, to
+    /// rounding (its terms are summed in another order), and the elastic energy is the same.
+    #[test]
+    fn renumbering_carries_history_across_flips_and_wraps() {
+        let mut a = packing();
+        a.run_steps(40);
+        // Turn the positions by −10 mrad, so that the particles nearest the lower plane lie
+        // beyond it and the rebuild wraps them (the vectors keep their frame in both runs).
+        let turn = crate::geometry::ZRotation::new(-1e-2);
+        for x in &mut a.particles.pos {
+            *x = turn.apply(*x);
+        }
+        let wrapping = a
+            .particles
+            .pos
+            .iter()
+            .filter(|x| a.cell.wrap_shift(**x) != 0)
+            .count();
+        assert!(wrapping > 5, "{wrapping}");
+        let mut b = a.clone();
+        a.rebuild_as(Numbering::Keep);
+        let reverse: Vec<u32> = (0..b.particles.len() as u32).rev().collect();
+        b.rebuild_as(Numbering::Given(reverse));
+        assert_ne!(a.particles.id, b.particles.id);
+        a.refresh_forces();
+        b.refresh_forces();
+
+        let contacts = a.neighbors.active_contacts().len();
+        assert!(contacts > 500, "{contacts}");
+        assert_eq!(b.neighbors.active_contacts().len(), contacts);
+        let (fa, fb) = (by_id(&a), by_id(&b));
+        let scale = fa.iter().map(|f| f.0.length()).fold(0.0, f64::max);
+        let torque_scale = fa.iter().map(|f| f.1.length()).fold(0.0, f64::max);
+        for (id, (x, y)) in fa.iter().zip(&fb).enumerate() {
+            assert!((x.0 - y.0).length() <= 1e-12 * scale, "particle {id}");
+            assert!(
+                (x.1 - y.1).length() <= 1e-12 * torque_scale,
+                "particle {id}"
+            );
+        }
+        let (ea, eb) = (a.energies().elastic, b.energies().elastic);
+        assert!((ea - eb).abs() <= 1e-12 * ea, "{ea} {eb}");
+    }
+
+    /// A bed of [`RENUMBER_MIN`] particles or more is renumbered in space order at a
+    /// checkpoint's rebuild, and a run restored from that checkpoint continues it bit for bit.
+    #[test]
+    fn a_renumbered_bed_continues_exactly_from_its_checkpoint() {
+        let mut a = packing_of(RENUMBER_MIN + 100, 0.019);
+        a.run_steps(20);
+        let snapshot = crate::snapshot::Snapshot::take(&mut a);
+        let renumbered = (0..a.particles.len()).filter(|&k| a.particles.id[k] != k as u32);
+        assert!(renumbered.count() > a.particles.len() / 2);
+        let (bytes, taken) = (snapshot.to_bytes(), a.rebuilds);
+        let mut b = crate::snapshot::Snapshot::from_bytes(&bytes, "test")
+            .unwrap()
+            .into_simulation();
+        a.run_steps(30);
+        b.run_steps(30);
+        // The continuation renumbers again at its own rebuilds.
+        assert!(
+            a.rebuilds > taken && a.rebuilds == b.rebuilds,
+            "{taken} {}",
+            a.rebuilds
+        );
+        assert_eq!(a.particles, b.particles);
+        assert_eq!(a.neighbors.states, b.neighbors.states);
     }
 }

@@ -20,8 +20,8 @@ use crate::particles::Particles;
 use crate::simulation::Simulation;
 
 const MAGIC: &[u8; 8] = b"SHEARBND";
-/// Bumped whenever [`Snapshot`] changes shape.
-pub const FORMAT_VERSION: u32 = 1;
+/// Bumped whenever [`Snapshot`] changes shape (2: particles carry their identity).
+pub const FORMAT_VERSION: u32 = 2;
 const HEADER: usize = 8 + 4 + 8 + 8;
 
 /// Why a saved state could not be read.

@@ -37,7 +37,7 @@ proptest! {
     ) {
         let cell = Cell::new(0.0147, 0.03, 0.04, angle.to_radians());
         let p = packing(&seeds, &cell);
-        let list = NeighborList::build(&p, &cell, skin, None, &[]);
+        let list = NeighborList::build(&p, &cell, skin, None);
         let expected = brute_force_pairs(&p, &cell, skin);
         prop_assert_eq!(list.pairs, expected);
     }

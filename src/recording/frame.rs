@@ -91,12 +91,18 @@ pub struct FrameCapture {
 }
 
 impl FrameCapture {
-    /// Copies the mobile particles out of `sim`. The azimuthal rate is r·Δφ/Δt since the
-    /// previous capture (wraps across the periodic plane undone), or r·ω for the first.
+    /// Copies the mobile particles out of `sim`, in the order of their identities
+    /// ([`crate::particles::Particles::id`]), so that a point of the cloud is the same
+    /// particle in every frame even when a large bed has been renumbered. The azimuthal
+    /// rate is r·Δφ/Δt since the previous capture (wraps across the periodic plane
+    /// undone), or r·ω for the first.
     pub fn particles(&mut self, sim: &Simulation) -> (Vec<[f32; 3]>, Vec<f32>, Vec<f32>) {
         let p = &sim.particles;
         let opening = sim.cell.opening;
-        let mobile: Vec<usize> = (0..p.len())
+        let mobile: Vec<usize> = p
+            .index_of_id()
+            .into_iter()
+            .map(|i| i as usize)
             .filter(|&i| p.kind[i] == Kind::Mobile)
             .collect();
         let phi: Vec<f64> = mobile.iter().map(|&i| Cell::azimuth(p.pos[i])).collect();
@@ -191,4 +197,57 @@ pub fn scene(sim: &Simulation, height: f64) -> Scene {
 pub fn rate_thresholds(omega: f64) -> [f64; 3] {
     let s = if omega > 0.0 { omega / FIG4_OMEGA } else { 1.0 };
     FIG4_RATES.map(|r| r * s)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::contact::ContactLaw;
+    use crate::forces::Environment;
+    use crate::particles::Particles;
+    use crate::simulation::Numbering;
+    use rand::SeedableRng;
+
+    /// The cloud lists particles by identity: renumbering between two captures changes
+    /// neither the points of a frame nor the rates (to rounding) of the next.
+    #[test]
+    fn frames_follow_particles_through_a_renumbering() {
+        let cell = Cell::new(0.01, 0.02, 0.03, 30f64.to_radians());
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        let p = Particles::random_in_wedge(400, cell.opening, 0.011..0.029, 0.001..0.004, &mut rng);
+        let law = ContactLaw {
+            k1: 100.0,
+            kp: 500.0,
+            kc: 0.0,
+            phi_f: 0.05,
+            gamma_n: 2e-3,
+            kt: 28.0,
+            gamma_t: 5e-4,
+            mu: 0.5,
+        };
+        let env = Environment {
+            gravity: 9.81,
+            omega: 0.0,
+            damping: 0.0,
+        };
+        let mut a = Simulation::new(cell, law, p, env, 1e-6, 1e-5);
+        a.run_steps(20);
+        let mut b = a.clone();
+        let reverse: Vec<u32> = (0..b.particles.len() as u32).rev().collect();
+        b.rebuild_as(Numbering::Given(reverse));
+        a.rebuild_as(Numbering::Keep);
+        let (mut ca, mut cb) = (FrameCapture::default(), FrameCapture::default());
+        let (xa, ra, _) = ca.particles(&a);
+        let (xb, rb, _) = cb.particles(&b);
+        assert_eq!((xa, ra), (xb, rb));
+        a.run_steps(200);
+        b.run_steps(200);
+        let (_, _, wa) = ca.particles(&a);
+        let (_, _, wb) = cb.particles(&b);
+        let scale = wa.iter().fold(0f32, |m, w| m.max(w.abs()));
+        assert!(scale > 0.0);
+        for (k, (x, y)) in wa.iter().zip(&wb).enumerate() {
+            assert!((x - y).abs() <= 1e-4 * scale, "point {k}: {x} {y}");
+        }
+    }
 }
