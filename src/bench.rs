@@ -17,6 +17,9 @@ pub struct BenchResult {
     pub contacts_per_particle: f64,
     /// Candidate pairs of the Verlet list per particle.
     pub pairs_per_particle: f64,
+    /// Fraction of the list pairs whose partners lie in different blocks of the pair
+    /// pass: what the numbering's locality costs (these reactions go through slots).
+    pub cross_block: f64,
     /// Neighbour-list rebuilds within one repetition.
     pub rebuilds: u64,
     /// Wall time of one neighbour-list rebuild, timed alone (median of five) \[s\].
@@ -67,6 +70,8 @@ pub fn run(
     pool.install(|| {
         let mut sim = bed.clone();
         start_shear(&mut sim, params);
+        // A fresh list, numbered as every rebuild of the run numbers it.
+        sim.rebuild();
         sim.run_steps(warmup);
         let mut seconds = Vec::with_capacity(repeat);
         let mut rebuilds = 0;
@@ -92,6 +97,7 @@ pub fn run(
             seconds,
             contacts_per_particle: sim.coordination_number(),
             pairs_per_particle: sim.neighbors.pairs.len() as f64 / sim.particles.len() as f64,
+            cross_block: sim.neighbors.cross_pairs() as f64 / sim.neighbors.pairs.len() as f64,
             rebuilds,
             rebuild_seconds: rebuild[2],
             memory_bytes: sim.memory_bytes(),

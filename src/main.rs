@@ -349,7 +349,8 @@ fn dispatch(command: Command) -> anyhow::Result<()> {
                 println!(
                     "threads {}: {:.3e} particle-steps/s (median of {}, range {:.3e}-{:.3e}; \
                      {} particles x {} steps, {:.2} contacts/particle, {:.2} list \
-                     pairs/particle, {} rebuilds of {:.1} ms each, {:.0} bytes/particle of state)",
+                     pairs/particle ({:.0} % across blocks), {} rebuilds of {:.1} ms each, \
+                     {:.0} bytes/particle of state)",
                     r.threads,
                     r.particle_steps_per_second(),
                     rates.len(),
@@ -359,6 +360,7 @@ fn dispatch(command: Command) -> anyhow::Result<()> {
                     r.steps,
                     r.contacts_per_particle,
                     r.pairs_per_particle,
+                    100.0 * r.cross_block,
                     r.rebuilds,
                     1e3 * r.rebuild_seconds,
                     r.memory_bytes as f64 / r.particles as f64

@@ -7,6 +7,7 @@
 //! list renumbers large beds at every rebuild ([`crate::simulation::Simulation::rebuild`]).
 
 use glam::DVec3;
+use rayon::prelude::*;
 
 /// Beds of at least this many particles are renumbered at every rebuild. A smaller bed's
 /// step state (about 780 B per particle) fits in a 2 MB L2 cache, where the order does
@@ -36,7 +37,7 @@ pub fn morton_order(pos: &[DVec3], size: f64) -> Vec<u32> {
         .fold(DVec3::splat(f64::INFINITY), |a, x| a.min(*x));
     let cube = |v: f64, o: f64| ((v - o) / size).max(0.0) as u64;
     let mut keyed: Vec<(u64, u32)> = pos
-        .iter()
+        .par_iter()
         .enumerate()
         .map(|(i, x)| {
             (
@@ -45,8 +46,9 @@ pub fn morton_order(pos: &[DVec3], size: f64) -> Vec<u32> {
             )
         })
         .collect();
-    keyed.sort_unstable();
-    keyed.into_iter().map(|(_, i)| i).collect()
+    // The keys are unique (the index is part of them), so an unstable sort is exact.
+    keyed.par_sort_unstable();
+    keyed.into_par_iter().map(|(_, i)| i).collect()
 }
 
 /// The inverse of a permutation: `new_index[old] = new` for `order[new] = old`.

@@ -1,6 +1,7 @@
 //! Particle state as a struct of arrays (SI units): the data the hot loop streams through.
 
 use glam::DVec3;
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::contact::ContactState;
@@ -68,8 +69,8 @@ impl Particles {
 
     /// Renumbers the particles: particle `order[k]` becomes particle k.
     pub fn permute(&mut self, order: &[u32]) {
-        fn gather<T: Copy>(v: &mut Vec<T>, order: &[u32]) {
-            *v = order.iter().map(|&o| v[o as usize]).collect();
+        fn gather<T: Copy + Send + Sync>(v: &mut Vec<T>, order: &[u32]) {
+            *v = order.par_iter().map(|&o| v[o as usize]).collect();
         }
         assert_eq!(order.len(), self.len(), "a permutation of all particles");
         // Destructured, so that a new field cannot be forgotten here.

@@ -34,7 +34,7 @@ pub enum SnapshotError {
     },
     #[error("{path} is not a shearband state file (bad magic bytes)")]
     NotASnapshot { path: String },
-    #[error("{path} has format version {found}; this build reads version {expected}")]
+    #[error("{path} has format version {found}; this build reads versions 1 to {expected}")]
     Version {
         path: String,
         found: u32,
@@ -141,14 +141,10 @@ impl Snapshot {
 
     /// Encodes with header and checksum.
     pub fn to_bytes(&self) -> Vec<u8> {
-        let payload = postcard::to_stdvec(self).expect("snapshot encodes");
-        let mut out = Vec::with_capacity(HEADER + payload.len());
-        out.extend_from_slice(MAGIC);
-        out.extend_from_slice(&FORMAT_VERSION.to_le_bytes());
-        out.extend_from_slice(&(payload.len() as u64).to_le_bytes());
-        out.extend_from_slice(&fnv1a(&payload).to_le_bytes());
-        out.extend_from_slice(&payload);
-        out
+        framed(
+            FORMAT_VERSION,
+            &postcard::to_stdvec(self).expect("snapshot encodes"),
+        )
     }
 
     /// Decodes, checking magic, version, length and checksum; `path` labels errors.
@@ -158,7 +154,7 @@ impl Snapshot {
             return Err(SnapshotError::NotASnapshot { path });
         }
         let version = u32::from_le_bytes(bytes[8..12].try_into().unwrap());
-        if version != FORMAT_VERSION {
+        if version != FORMAT_VERSION && version != 1 {
             return Err(SnapshotError::Version {
                 path,
                 found: version,
@@ -178,10 +174,16 @@ impl Snapshot {
         if fnv1a(payload) != sum {
             return Err(SnapshotError::Checksum { path });
         }
-        postcard::from_bytes(payload).map_err(|e| SnapshotError::Decode {
-            path,
+        let decode = |e: postcard::Error| SnapshotError::Decode {
+            path: path.clone(),
             message: e.to_string(),
-        })
+        };
+        if version == 1 {
+            return postcard::from_bytes::<v1::Snapshot>(payload)
+                .map(Snapshot::from)
+                .map_err(decode);
+        }
+        postcard::from_bytes(payload).map_err(decode)
     }
 
     /// Writes atomically: a temporary file beside `path`, then a rename.
@@ -208,6 +210,84 @@ impl Snapshot {
     }
 }
 
+/// Header (magic, version, length, checksum) and payload.
+fn framed(version: u32, payload: &[u8]) -> Vec<u8> {
+    let mut out = Vec::with_capacity(HEADER + payload.len());
+    out.extend_from_slice(MAGIC);
+    out.extend_from_slice(&version.to_le_bytes());
+    out.extend_from_slice(&(payload.len() as u64).to_le_bytes());
+    out.extend_from_slice(&fnv1a(payload).to_le_bytes());
+    out.extend_from_slice(payload);
+    out
+}
+
+/// Format 1, read so that states saved before particles carried their identity still
+/// load: it lacks [`Particles::id`], and its particles are numbered by identity.
+mod v1 {
+    use super::*;
+    use crate::particles::Kind;
+    use glam::DVec3;
+
+    #[derive(Serialize, Deserialize)]
+    pub struct Particles {
+        pub pos: Vec<DVec3>,
+        pub vel: Vec<DVec3>,
+        pub ang_vel: Vec<DVec3>,
+        pub force: Vec<DVec3>,
+        pub torque: Vec<DVec3>,
+        pub radius: Vec<f64>,
+        pub mass: Vec<f64>,
+        pub kind: Vec<Kind>,
+        pub wall_contacts: Vec<[ContactState; 3]>,
+    }
+
+    #[derive(Serialize, Deserialize)]
+    pub struct Snapshot {
+        pub cell: Cell,
+        pub law: ContactLaw,
+        pub env: Environment,
+        pub dt: f64,
+        pub time: f64,
+        pub steps: u64,
+        pub rebuilds: u64,
+        pub skin: f64,
+        pub particles: Particles,
+        pub contacts: Vec<(Pair, ContactState)>,
+        pub session: Option<SessionState>,
+    }
+
+    impl From<Snapshot> for super::Snapshot {
+        fn from(s: Snapshot) -> Self {
+            let p = s.particles;
+            let id = (0..p.pos.len() as u32).collect();
+            Self {
+                cell: s.cell,
+                law: s.law,
+                env: s.env,
+                dt: s.dt,
+                time: s.time,
+                steps: s.steps,
+                rebuilds: s.rebuilds,
+                skin: s.skin,
+                particles: super::Particles {
+                    pos: p.pos,
+                    vel: p.vel,
+                    ang_vel: p.ang_vel,
+                    force: p.force,
+                    torque: p.torque,
+                    radius: p.radius,
+                    mass: p.mass,
+                    kind: p.kind,
+                    wall_contacts: p.wall_contacts,
+                    id,
+                },
+                contacts: s.contacts,
+                session: s.session,
+            }
+        }
+    }
+}
+
 /// 64-bit FNV-1a: a dependency-free checksum against truncation and bit rot.
 pub fn fnv1a(bytes: &[u8]) -> u64 {
     let mut h: u64 = 0xcbf29ce484222325;
@@ -216,4 +296,74 @@ pub fn fnv1a(bytes: &[u8]) -> u64 {
         h = h.wrapping_mul(0x100000001b3);
     }
     h
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A state saved in format 1 (particles without identity) loads, its particles
+    /// numbered by identity, and equals the state it was made from.
+    #[test]
+    fn format_1_states_still_load() {
+        let mut p = Particles::default();
+        for k in 0..5 {
+            p.push(
+                glam::DVec3::new(0.02, 0.001 * k as f64, 0.003),
+                1e-3,
+                2000.0,
+            );
+        }
+        let want = Snapshot {
+            cell: Cell::new(0.01, 0.02, 0.03, 0.5),
+            law: ContactLaw {
+                k1: 100.0,
+                kp: 500.0,
+                kc: 50.0,
+                phi_f: 0.05,
+                gamma_n: 2e-3,
+                kt: 28.0,
+                gamma_t: 5e-4,
+                mu: 0.5,
+            },
+            env: Environment {
+                gravity: 9.81,
+                omega: 0.1,
+                damping: 0.0,
+            },
+            dt: 1e-6,
+            time: 0.25,
+            steps: 250_000,
+            rebuilds: 7,
+            skin: 1e-4,
+            particles: p.clone(),
+            contacts: Vec::new(),
+            session: None,
+        };
+        let old = v1::Snapshot {
+            cell: want.cell.clone(),
+            law: want.law,
+            env: want.env,
+            dt: want.dt,
+            time: want.time,
+            steps: want.steps,
+            rebuilds: want.rebuilds,
+            skin: want.skin,
+            particles: v1::Particles {
+                pos: p.pos,
+                vel: p.vel,
+                ang_vel: p.ang_vel,
+                force: p.force,
+                torque: p.torque,
+                radius: p.radius,
+                mass: p.mass,
+                kind: p.kind,
+                wall_contacts: p.wall_contacts,
+            },
+            contacts: Vec::new(),
+            session: None,
+        };
+        let bytes = framed(1, &postcard::to_stdvec(&old).unwrap());
+        assert_eq!(Snapshot::from_bytes(&bytes, "v1.state").unwrap(), want);
+    }
 }
