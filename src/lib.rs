@@ -18,6 +18,7 @@ pub mod neighbor;
 pub mod ordering;
 pub mod params;
 pub mod particles;
+pub mod pool;
 pub mod prepare;
 pub mod recording;
 pub mod session;

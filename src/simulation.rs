@@ -10,6 +10,7 @@ use crate::integrator::{Drift, kick_drift};
 use crate::neighbor::{Carry, NeighborList};
 use crate::ordering::{self, RENUMBER_MIN};
 use crate::particles::{Kind, Particles};
+use crate::pool;
 
 /// Particles, walls, contact law and contact history, advanced by velocity Verlet.
 #[derive(Clone, Debug)]
@@ -144,6 +145,7 @@ impl Simulation {
         if n == 0 {
             return;
         }
+        let _awake = pool::WorkersAwake::new();
         let drift = Drift::new(self.dt, self.env.omega, &self.neighbors.reference);
         let mut moved2 = kick_drift(&mut self.particles, &drift);
         for k in 0..n {
