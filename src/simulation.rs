@@ -452,18 +452,12 @@ impl Simulation {
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-    use rand::SeedableRng;
-
-    /// A random, overlapping packing of a 30° wedge under gravity, with friction and
-    /// adhesion: every branch of the step is exercised.
-    fn packing() -> Simulation {
-        packing_of(800, 0.004)
-    }
-
-    /// `count` particles at heights 1 mm to `top` \[m\], as [`packing`].
-    fn packing_of(count: usize, top: f64) -> Simulation {
+impl Simulation {
+    /// `count` particles placed at random, overlapping, in a 30° wedge at heights from
+    /// 1 mm to `top` \[m\], under gravity, with friction and adhesion (kc = 100 N/m): a
+    /// scene for unit tests in which every branch of the step is exercised.
+    pub(crate) fn random_packing(count: usize, top: f64) -> Self {
+        use rand::SeedableRng;
         let cell = Cell::new(0.01, 0.02, 0.03, 30f64.to_radians());
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
         let p = Particles::random_in_wedge(count, cell.opening, 0.011..0.029, 0.001..top, &mut rng);
@@ -483,6 +477,16 @@ mod tests {
             damping: 0.0,
         };
         Simulation::new(cell, law, p, env, 1e-6, 1e-5)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// [`Simulation::random_packing`] of 800 particles.
+    fn packing() -> Simulation {
+        Simulation::random_packing(800, 0.004)
     }
 
     /// A run of steps (force passes fused with the next kick and drift, pair records only
@@ -576,7 +580,7 @@ mod tests {
     /// checkpoint's rebuild, and a run restored from that checkpoint continues it bit for bit.
     #[test]
     fn a_renumbered_bed_continues_exactly_from_its_checkpoint() {
-        let mut a = packing_of(RENUMBER_MIN + 100, 0.019);
+        let mut a = Simulation::random_packing(RENUMBER_MIN + 100, 0.019);
         a.run_steps(20);
         let snapshot = crate::snapshot::Snapshot::take(&mut a);
         let renumbered = (0..a.particles.len()).filter(|&k| a.particles.id[k] != k as u32);

@@ -202,35 +202,13 @@ pub fn rate_thresholds(omega: f64) -> [f64; 3] {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::contact::ContactLaw;
-    use crate::forces::Environment;
-    use crate::particles::Particles;
     use crate::simulation::Numbering;
-    use rand::SeedableRng;
 
     /// The cloud lists particles by identity: renumbering between two captures changes
     /// neither the points of a frame nor the rates (to rounding) of the next.
     #[test]
     fn frames_follow_particles_through_a_renumbering() {
-        let cell = Cell::new(0.01, 0.02, 0.03, 30f64.to_radians());
-        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
-        let p = Particles::random_in_wedge(400, cell.opening, 0.011..0.029, 0.001..0.004, &mut rng);
-        let law = ContactLaw {
-            k1: 100.0,
-            kp: 500.0,
-            kc: 0.0,
-            phi_f: 0.05,
-            gamma_n: 2e-3,
-            kt: 28.0,
-            gamma_t: 5e-4,
-            mu: 0.5,
-        };
-        let env = Environment {
-            gravity: 9.81,
-            omega: 0.0,
-            damping: 0.0,
-        };
-        let mut a = Simulation::new(cell, law, p, env, 1e-6, 1e-5);
+        let mut a = Simulation::random_packing(400, 0.004);
         a.run_steps(20);
         let mut b = a.clone();
         let reverse: Vec<u32> = (0..b.particles.len() as u32).rev().collect();
