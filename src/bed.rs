@@ -24,8 +24,9 @@ pub fn bed_key(params: &Params) -> u64 {
     p.record = Default::default();
     // The preparation's own version: bump it when preparing the same parameters gives a
     // different bed (2: particles numbered along a Morton curve; 3: large beds renumbered at
-    // every rebuild, and particles carry their identity), so old caches are not used.
-    let text = format!("bed v3\n{}", toml::to_string(&p).expect("params serialize"));
+    // every rebuild, and particles carry their identity; 4: small beds in about 16 blocks of
+    // the pair pass, which sums their forces in another order), so old caches are not used.
+    let text = format!("bed v4\n{}", toml::to_string(&p).expect("params serialize"));
     fnv1a(text.as_bytes())
 }
 

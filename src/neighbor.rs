@@ -87,14 +87,14 @@ pub const IN_BLOCK: u32 = u32::MAX;
 /// Particles per block of the pair pass for a bed of `n`: about 16 blocks, at least 64 and
 /// at most 1024, a power of two. It depends on the bed only, never on the thread count, so
 /// sums keep their order for any number of threads. Larger blocks keep more pairs inside
-/// one block (36 % at 64 particles, 55 % at 256, 70 % at 1024 in a Morton-numbered bed),
+/// one block (84 % at 1024 particles in a bed renumbered in space order, 41-49 % at 64),
 /// whose reactions then skip the slot array: 16 blocks instead of 32 gave +3-10 % on two
-/// threads at 10 999 particles. Below 4096 particles about 32 blocks: with 11 blocks
-/// instead of 22 the `teaching` bed ran 40 % slower on two threads (docs/performance.md),
-/// presumably because a block of ~100 particles is done before a woken thread arrives
-/// (not measured).
+/// threads at 10 999 particles, and, once the pool's workers poll instead of parking
+/// ([`crate::pool`]), +4-14 % on two threads and +4-6 % on one for the 1375-particle
+/// `teaching` bed (blocks of 128 instead of 64; docs/performance.md). Before the polling,
+/// 11 blocks instead of 22 had made that bed 40 % slower on two threads.
 pub fn block_size(n: usize) -> usize {
-    let per_block = if n >= 4096 { n / 16 } else { n / 32 };
+    let per_block = n / 16;
     per_block.clamp(64, 1024).next_power_of_two().min(1024)
 }
 
