@@ -283,11 +283,10 @@ impl Simulation {
         let order = match numbering {
             Numbering::Keep => None,
             // Cubes of a mean diameter hold about one particle each.
-            Numbering::Space if !p.is_empty() => {
-                let diameter = 2.0 * p.radius.iter().sum::<f64>() / p.len() as f64;
+            Numbering::Space => {
+                let diameter = 2.0 * p.radius.iter().sum::<f64>() / p.len().max(1) as f64;
                 Some(ordering::morton_order(&p.pos, diameter))
             }
-            Numbering::Space => None,
             #[cfg(test)]
             Numbering::Given(order) => Some(order),
         };
