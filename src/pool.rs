@@ -12,7 +12,10 @@
 //! never run nested inside another job's wait (a worker that picks it up while it waits
 //! for half of a pass would never finish that pass: a deadlock), so the caller waits
 //! until every other worker has started its loop, at its top level, before any pass
-//! begins; a loop that has not started by then is cancelled instead.
+//! begins; a loop that has not started by then is cancelled instead. And only one caller
+//! in the process keeps workers awake at a time: two callers in parallel jobs (runs of
+//! steps inside a parallel loop) could otherwise each run the other's loop nested in a
+//! pass, and wait for each other.
 
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, AtomicU8, Ordering};
@@ -23,6 +26,9 @@ use std::time::{Duration, Instant};
 const SPINS: u32 = 64;
 /// How long the caller waits for the other workers to start polling.
 const START_WAIT: Duration = Duration::from_millis(2);
+
+/// Whether some caller keeps workers awake now (one at a time, see the module's text).
+static ACTIVE: AtomicBool = AtomicBool::new(false);
 
 const PENDING: u8 = 0;
 const RUNNING: u8 = 1;
@@ -40,14 +46,14 @@ pub struct WorkersAwake(Option<Arc<Shared>>);
 
 impl WorkersAwake {
     /// Starts polling on the other workers of the current pool (nothing if the caller is
-    /// not a worker or the pool has one thread). Call it before the parallel work, from
-    /// outside any parallel pass.
+    /// not a worker, the pool has one thread, or another caller keeps workers awake).
+    /// Call it before the parallel work, from outside any parallel pass.
     pub fn new() -> Self {
         let Some(me) = rayon::current_thread_index() else {
             return Self(None);
         };
         let threads = rayon::current_num_threads();
-        if threads < 2 {
+        if threads < 2 || ACTIVE.swap(true, Ordering::AcqRel) {
             return Self(None);
         }
         let shared = Arc::new(Shared {
@@ -102,6 +108,7 @@ impl Drop for WorkersAwake {
     fn drop(&mut self) {
         if let Some(shared) = &self.0 {
             shared.done.store(true, Ordering::Release);
+            ACTIVE.store(false, Ordering::Release);
         }
     }
 }
@@ -113,8 +120,8 @@ mod tests {
 
     /// Many short runs of parallel passes, each under its own `WorkersAwake`, also
     /// started from inside parallel jobs (where the other workers are busy and their
-    /// loops must be cancelled): every sum is right and nothing deadlocks (a watchdog
-    /// aborts the test binary after 60 s).
+    /// loops must be cancelled) and from a second pool at the same time: every sum is
+    /// right and nothing deadlocks (a watchdog aborts the test binary after 60 s).
     #[test]
     fn keeping_workers_awake_never_deadlocks() {
         let finished = Arc::new(AtomicBool::new(false));
@@ -138,19 +145,26 @@ mod tests {
                 .map(|_| (0..64u64).into_par_iter().map(leaf).sum::<u64>() - want)
                 .sum()
         };
-        for threads in [2, 3] {
+        let run = |threads: usize, passes: usize| {
             let pool = rayon::ThreadPoolBuilder::new()
                 .num_threads(threads)
                 .build()
                 .unwrap();
             pool.install(|| {
-                for _ in 0..3000 {
+                for _ in 0..passes {
                     assert_eq!(pass(), 0);
                 }
                 let nested: Vec<u64> = (0..64).into_par_iter().map(|_| pass()).collect();
                 assert!(nested.iter().all(|&s| s == 0));
             });
-        }
+        };
+        // A second pool at the same time, as in concurrent tests.
+        std::thread::scope(|s| {
+            s.spawn(|| run(2, 1000));
+            for threads in [2, 3] {
+                run(threads, 3000);
+            }
+        });
         finished.store(true, Ordering::Release);
     }
 }
