@@ -1,10 +1,12 @@
 //! Spatial numbering of particles: a Morton (Z-order) curve through space, so that
 //! neighbours in space are neighbours in memory.
 //!
-//! A shear moves particles far from the neighbours they were numbered beside: after the
-//! outer part of a standard bed has turned by 90°, one thread runs 35 % slower on the
-//! same bed numbered as it was before the shear (docs/performance.md). So the neighbour
-//! list renumbers large beds at every rebuild ([`crate::simulation::Simulation::rebuild`]).
+//! A bed is numbered once, at insertion, and a shear carries particles away from the
+//! neighbours they were numbered beside. So large beds are renumbered at every rebuild
+//! ([`crate::simulation::Simulation::rebuild`]). That helps large beds even unsheared (one
+//! thread: the whole ring +64 %, 1.6·10⁵ particles +26 %; their insertion order left 29 %
+//! of pairs across blocks, a fresh Morton order 18 %), while a 90° shear of the 11k bed
+//! did not yet slow it measurably (docs/performance.md, session 6).
 
 use glam::DVec3;
 use rayon::prelude::*;
