@@ -22,7 +22,7 @@ pub struct BenchResult {
     pub cross_block: f64,
     /// Neighbour-list rebuilds within one repetition.
     pub rebuilds: u64,
-    /// Wall time of one neighbour-list rebuild, timed alone (median of five) \[s\].
+    /// Wall time of one neighbour-list rebuild, timed alone (median of fifteen) \[s\].
     pub rebuild_seconds: f64,
     /// Bytes of the state and force pass ([`Simulation::memory_bytes`]).
     pub memory_bytes: usize,
@@ -82,7 +82,7 @@ pub fn run(
             seconds.push(t0.elapsed().as_secs_f64());
             rebuilds = sim.rebuilds - before;
         }
-        let mut rebuild = [0.0; 5];
+        let mut rebuild = [0.0; 15];
         for t in &mut rebuild {
             let mut copy = sim.clone();
             let t0 = Instant::now();
@@ -99,7 +99,7 @@ pub fn run(
             pairs_per_particle: sim.neighbors.pairs.len() as f64 / sim.particles.len() as f64,
             cross_block: sim.neighbors.cross_pairs() as f64 / sim.neighbors.pairs.len() as f64,
             rebuilds,
-            rebuild_seconds: rebuild[2],
+            rebuild_seconds: rebuild[rebuild.len() / 2],
             memory_bytes: sim.memory_bytes(),
         }
     })

@@ -7,6 +7,7 @@
 
 pub mod bed;
 pub mod bench;
+pub mod cell_list;
 pub mod contact;
 pub mod figures;
 pub mod forces;

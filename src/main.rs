@@ -607,12 +607,13 @@ fn run(args: &RunArgs) -> anyhow::Result<()> {
         serde_json::to_string_pretty(&cost)?,
     )?;
     eprintln!(
-        "done: {} steps, {:.3} s simulated in {:.1} s wall ({:.2e} particle-steps/s); \
-         frames recorded {} (skipped {}); {}; inertial number {}",
+        "done: {} steps, {:.3} s simulated in {:.1} s wall ({:.2e} particle-steps/s, {} list \
+         rebuilds); frames recorded {} (skipped {}); {}; inertial number {}",
         summary.steps,
         summary.simulated_time,
         summary.wall_seconds,
         summary.particle_steps as f64 / summary.wall_seconds,
+        summary.rebuilds,
         summary.frames_sent,
         summary.frames_skipped,
         summary.band.map_or("no band fit".into(), |b| format!(

@@ -9,12 +9,15 @@ use glam::DVec3;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
+use crate::cell_list::candidate_pairs;
 use crate::contact::{ContactState, ContactStates, ContactStatesMut};
 use crate::geometry::Cell;
 use crate::particles::{Kind, Particles};
 
 /// Particle `i` against the image R(image·Θ)·x_j of particle `j`, with i < j.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
+#[derive(
+    Clone, Copy, Debug, Default, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize,
+)]
 pub struct Pair {
     pub i: u32,
     pub j: u32,
@@ -119,21 +122,16 @@ impl NeighborList {
     /// Builds the list for the current positions, carrying over the history of an old
     /// list if given.
     pub fn build(particles: &Particles, cell: &Cell, skin: f64, carry: Option<Carry>) -> Self {
-        let mut pairs = candidate_pairs(particles, cell, skin);
-        pairs.par_sort_unstable();
+        let pairs = candidate_pairs(particles, cell, skin);
         let n = particles.len();
-        let mut states = ContactStates::new(pairs.len());
         let radius = &particles.radius;
         let d_eff = pairs
-            .iter()
+            .par_iter()
             .map(|p| {
                 let (a, b) = (radius[p.i as usize], radius[p.j as usize]);
                 2.0 * a * b / (a + b)
             })
             .collect();
-        if let Some(carry) = carry {
-            carry_history(&carry, cell, &pairs, &mut states);
-        }
         let block = block_size(n);
         let crosses = |p: &Pair| p.i as usize / block != p.j as usize / block;
         let mut first_start = vec![0u32; n + 1];
@@ -147,6 +145,10 @@ impl NeighborList {
         for k in 0..n {
             first_start[k + 1] += first_start[k];
             second_count[k + 1] += second_count[k];
+        }
+        let mut states = ContactStates::new(pairs.len());
+        if let Some(carry) = carry {
+            carry_history(&carry, cell, &pairs, &first_start, &mut states);
         }
         let second_start = second_count.clone();
         let mut fill = second_count;
@@ -224,153 +226,33 @@ fn interacts(kind: &[Kind], a: usize, b: usize) -> bool {
     kind[a] == Kind::Mobile || kind[b] == Kind::Mobile
 }
 
-/// All pairs within a_i + a_j + skin, each once, unsorted.
-fn candidate_pairs(particles: &Particles, cell: &Cell, skin: f64) -> Vec<Pair> {
-    let n = particles.len();
-    if n == 0 {
-        return Vec::new();
-    }
-    let pos = &particles.pos;
-    let radius = &particles.radius;
-    let a_max = radius.iter().cloned().fold(0.0, f64::max);
-    let reach = 2.0 * a_max + skin;
-
-    // Points: the particles, then images R(Θ)·x of those within reach of the lower plane.
-    let mut points: Vec<DVec3> = pos.clone();
-    let mut owner: Vec<u32> = (0..n as u32).collect();
-    if cell.is_periodic() {
-        let rot = cell.image(1);
-        for (p, x) in pos.iter().enumerate() {
-            if Cell::distance_to_lower_plane(*x) < reach {
-                points.push(rot.apply(*x));
-                owner.push(p as u32);
-            }
-        }
-    }
-
-    let grid = Grid::new(&points, reach);
-    let mut cell_of: Vec<usize> = points.iter().map(|x| grid.index(*x)).collect();
-    // Counting sort of points by cell.
-    let mut start = vec![0u32; grid.len() + 1];
-    for &c in &cell_of {
-        start[c + 1] += 1;
-    }
-    for c in 0..grid.len() {
-        start[c + 1] += start[c];
-    }
-    let mut fill = start.clone();
-    let mut sorted = vec![0u32; points.len()];
-    for (q, c) in cell_of.iter().enumerate() {
-        sorted[fill[*c] as usize] = q as u32;
-        fill[*c] += 1;
-    }
-    cell_of.truncate(n);
-
-    let kind = &particles.kind;
-    (0..n)
-        .into_par_iter()
-        .flat_map_iter(|p| {
-            let mut found = Vec::new();
-            let xp = pos[p];
-            let (cx, cy, cz) = grid.coords(cell_of[p]);
-            for nz in cz.saturating_sub(1)..=(cz + 1).min(grid.dims[2] - 1) {
-                for ny in cy.saturating_sub(1)..=(cy + 1).min(grid.dims[1] - 1) {
-                    for nx in cx.saturating_sub(1)..=(cx + 1).min(grid.dims[0] - 1) {
-                        let c = grid.flat(nx, ny, nz);
-                        for &q in &sorted[start[c] as usize..start[c + 1] as usize] {
-                            let q = q as usize;
-                            let other = owner[q] as usize;
-                            let image = q >= n;
-                            if other == p || (!image && other < p) {
-                                continue;
-                            }
-                            if !interacts(kind, p, other) {
-                                continue;
-                            }
-                            let cut = radius[p] + radius[other] + skin;
-                            if (points[q] - xp).length_squared() <= cut * cut {
-                                found.push(Pair::canonical(p as u32, other as u32, image as i8));
-                            }
-                        }
-                    }
-                }
-            }
-            found
-        })
-        .collect()
-}
-
-/// Uniform grid of cubic cells of edge `size` over the bounding box of some points.
-struct Grid {
-    origin: DVec3,
-    inv_size: f64,
-    dims: [usize; 3],
-}
-
-impl Grid {
-    fn new(points: &[DVec3], size: f64) -> Self {
-        let mut lo = DVec3::splat(f64::INFINITY);
-        let mut hi = DVec3::splat(f64::NEG_INFINITY);
-        for x in points {
-            lo = lo.min(*x);
-            hi = hi.max(*x);
-        }
-        let extent = hi - lo;
-        let dims = [
-            (extent.x / size) as usize + 1,
-            (extent.y / size) as usize + 1,
-            (extent.z / size) as usize + 1,
-        ];
-        Self {
-            origin: lo,
-            inv_size: 1.0 / size,
-            dims,
-        }
-    }
-
-    fn len(&self) -> usize {
-        self.dims[0] * self.dims[1] * self.dims[2]
-    }
-
-    fn index(&self, x: DVec3) -> usize {
-        let r = (x - self.origin) * self.inv_size;
-        let c = |v: f64, d: usize| (v.max(0.0) as usize).min(d - 1);
-        self.flat(
-            c(r.x, self.dims[0]),
-            c(r.y, self.dims[1]),
-            c(r.z, self.dims[2]),
-        )
-    }
-
-    fn flat(&self, x: usize, y: usize, z: usize) -> usize {
-        (z * self.dims[1] + y) * self.dims[0] + x
-    }
-
-    fn coords(&self, c: usize) -> (usize, usize, usize) {
-        let x = c % self.dims[0];
-        let y = (c / self.dims[0]) % self.dims[1];
-        (x, y, c / (self.dims[0] * self.dims[1]))
-    }
-}
-
-/// Moves the history of the old list's active contacts onto `pairs` (sorted).
+/// Moves the history of the old list's active contacts onto `pairs` (sorted, the pairs of
+/// particle p at `first_start[p]..first_start[p + 1]`).
 ///
 /// A wrap of particle i by shift u_i turns the contact i–R(kΘ)j into i–R((k+u_i−u_j)Θ)j, and
 /// rotates i's frame (in which the tangential spring is stored) by R(u_i·Θ). A renumbering
 /// that puts j before i makes the same contact j–R(−kΘ)i, whose spring, seen from j and
 /// in j's frame, is −R(−kΘ)·ξ (the tangential force on j is minus the one on i).
-fn carry_history(carry: &Carry, cell: &Cell, pairs: &[Pair], states: &mut ContactStates) {
+fn carry_history(
+    carry: &Carry,
+    cell: &Cell,
+    pairs: &[Pair],
+    first_start: &[u32],
+    states: &mut ContactStates,
+) {
     let Carry {
         old,
         shifts,
         new_index,
     } = *carry;
-    let mut moved: Vec<(Pair, ContactState)> = old
-        .pairs
-        .iter()
-        .zip(old.states.iter())
-        .filter(|(_, s)| s.is_active())
-        .map(|(p, mut s)| {
+    let moved: Vec<(usize, ContactState)> = (0..old.pairs.len())
+        .into_par_iter()
+        .with_min_len(1024)
+        .filter_map(|k| {
+            let (p, mut s) = (old.pairs[k], old.states.get(k));
+            if !s.is_active() {
+                return None;
+            }
             let (ui, uj) = (shifts[p.i as usize], shifts[p.j as usize]);
             let image = p.image + ui - uj;
             if ui != 0 {
@@ -387,18 +269,15 @@ fn carry_history(carry: &Carry, cell: &Cell, pairs: &[Pair], states: &mut Contac
                     image: -image,
                 }
             };
-            (key, s)
+            // A contact whose pair left the list (beyond reach) has ended.
+            let from = first_start[key.i as usize] as usize;
+            let to = first_start[key.i as usize + 1] as usize;
+            let k = pairs[from..to].binary_search(&key).ok()?;
+            Some((from + k, s))
         })
         .collect();
-    moved.sort_unstable_by_key(|(p, _)| *p);
-    let mut k = 0;
-    for (key, s) in moved {
-        while k < pairs.len() && pairs[k] < key {
-            k += 1;
-        }
-        if k < pairs.len() && pairs[k] == key {
-            states.set(k, s);
-        }
+    for (k, s) in moved {
+        states.set(k, s);
     }
 }
 

@@ -105,6 +105,9 @@ pub struct Summary {
     pub band: Option<BandFit>,
     pub stats: Stats,
     pub inertial_number: Option<f64>,
+    /// Neighbour-list rebuilds since the bed was loaded or prepared: with the skin, what a
+    /// fast shear costs beyond its steps.
+    pub rebuilds: u64,
 }
 
 /// One bed, its parameters and its recording.
@@ -541,6 +544,7 @@ impl Session {
             band: self.last_band,
             stats: self.last_stats,
             inertial_number: self.inertial_number(),
+            rebuilds: self.sim.rebuilds,
         };
         let results = self.results();
         if let Some(mut r) = self.recorder.take() {

@@ -1,0 +1,213 @@
+//! Candidate pairs from a cell list: every interacting pair within a_i + a_j + skin, each
+//! once, in canonical form and sorted, for [`crate::neighbor::NeighborList::build`].
+//!
+//! The points (particles, and the images R(Θ)·x of those near the lower periodic plane)
+//! are copied into cell order once, with what the distance test needs beside the position,
+//! so the scan reads contiguous runs of points instead of chasing indices into the
+//! particle arrays; the cells of a row (x) are consecutive, so a row of three cells is one
+//! run. Each pair of points is tested once, from the earlier of its two cells (half of the
+//! 27-cell stencil), without a branch on the outcome; the pairs are then put in order by
+//! a counting sort on their first particle. A rebuild of the 10 999-particle bench bed
+//! fell from 12-15 ms to 6-7 ms on one thread (docs/performance.md).
+
+use glam::DVec3;
+use rayon::prelude::*;
+
+use crate::geometry::Cell;
+use crate::neighbor::Pair;
+use crate::particles::{Kind, Particles};
+
+/// A point of the cell list, in cell order.
+#[derive(Clone, Copy, Debug)]
+struct Point {
+    /// Position \[m\] (of the image for an image point).
+    x: DVec3,
+    /// Radius \[m\].
+    radius: f64,
+    /// The particle it is, or whose image it is.
+    owner: u32,
+    /// An image R(Θ)·x of its owner.
+    image: bool,
+    /// Its owner is mobile (two glued particles never interact).
+    mobile: bool,
+}
+
+/// All interacting pairs within a_i + a_j + skin, each once, sorted by (i, j, image).
+pub fn candidate_pairs(particles: &Particles, cell: &Cell, skin: f64) -> Vec<Pair> {
+    let n = particles.len();
+    if n == 0 {
+        return Vec::new();
+    }
+    let (pos, radius, kind) = (&particles.pos, &particles.radius, &particles.kind);
+    let a_max = radius.iter().cloned().fold(0.0, f64::max);
+    let reach = 2.0 * a_max + skin;
+    let point = |p: usize, x: DVec3, image: bool| Point {
+        x,
+        radius: radius[p],
+        owner: p as u32,
+        image,
+        mobile: kind[p] == Kind::Mobile,
+    };
+
+    // The particles, then the images of those within reach of the lower plane.
+    let mut points: Vec<Point> = (0..n).map(|p| point(p, pos[p], false)).collect();
+    if cell.is_periodic() {
+        let rot = cell.image(1);
+        for (p, x) in pos.iter().enumerate() {
+            if Cell::distance_to_lower_plane(*x) < reach {
+                points.push(point(p, rot.apply(*x), true));
+            }
+        }
+    }
+    let grid = Grid::new(points.iter().map(|q| q.x), reach);
+    let cell_of: Vec<usize> = points.iter().map(|q| grid.index(q.x)).collect();
+    let (start, sorted) = counting_sort(&points, &cell_of, grid.len());
+
+    // Each pair of points once: a point against the later points of its own cell and
+    // the next cell of its row (one run), and against the 3 cells of each of the 4 rows
+    // ahead (y + 1 in its layer; y - 1, y, y + 1 in the next): half of the 27-cell stencil.
+    let [nx, ny, nz] = grid.dims;
+    let found: Vec<Vec<Pair>> = (0..ny * nz)
+        .into_par_iter()
+        .with_min_len(4)
+        .fold(Vec::new, |mut found, row| {
+            let (y, z) = (row % ny, row / ny);
+            let mut len = found.len();
+            for x in 0..nx {
+                let own_row = start[grid.flat((x + 1).min(nx - 1), y, z) + 1];
+                let (x_lo, x_hi) = (x.saturating_sub(1), (x + 1).min(nx - 1));
+                let ahead = [
+                    (y + 1, z),
+                    (y.wrapping_sub(1), z + 1),
+                    (y, z + 1),
+                    (y + 1, z + 1),
+                ]
+                .map(|(y, z)| match y < ny && z < nz {
+                    true => start[grid.flat(x_lo, y, z)]..start[grid.flat(x_hi, y, z) + 1],
+                    false => 0..0,
+                });
+                for ia in start[grid.flat(x, y, z)]..start[grid.flat(x, y, z) + 1] {
+                    let a = sorted[ia];
+                    for run in std::iter::once(ia + 1..own_row).chain(ahead.clone()) {
+                        let run = &sorted[run];
+                        // Room for every point of the run; each is written, and kept (the
+                        // length advanced) only if it pairs: no branch on the test, which
+                        // is as good as random.
+                        found.resize(len + run.len(), Pair::default());
+                        for &b in run {
+                            // Two images pair as their particles do; a particle never
+                            // pairs with its own image.
+                            let images = a.image as u8 + b.image as u8;
+                            let distinct = a.owner != b.owner;
+                            let cut = a.radius + b.radius + skin;
+                            let near = (b.x - a.x).length_squared() <= cut * cut;
+                            // The particle, and the particle or image it sees.
+                            let (p, q) = if a.image { (b, a) } else { (a, b) };
+                            found[len] = Pair::canonical(p.owner, q.owner, images as i8);
+                            len +=
+                                ((images < 2) & distinct & (a.mobile | b.mobile) & near) as usize;
+                        }
+                    }
+                }
+            }
+            found.truncate(len);
+            found
+        })
+        .collect();
+    sort_by_first(found, n)
+}
+
+/// The points in cell order, and where each cell's points start (one past the last cell:
+/// the number of points).
+fn counting_sort(points: &[Point], cell_of: &[usize], cells: usize) -> (Vec<usize>, Vec<Point>) {
+    let mut start = vec![0usize; cells + 1];
+    for &c in cell_of {
+        start[c + 1] += 1;
+    }
+    for c in 0..cells {
+        start[c + 1] += start[c];
+    }
+    let mut fill = start.clone();
+    let mut sorted = points.to_vec();
+    for (q, &c) in points.iter().zip(cell_of) {
+        sorted[fill[c]] = *q;
+        fill[c] += 1;
+    }
+    (start, sorted)
+}
+
+/// The pairs sorted by (i, j, image): a counting sort by i, then each particle's few
+/// pairs by (j, image).
+fn sort_by_first(found: Vec<Vec<Pair>>, n: usize) -> Vec<Pair> {
+    let mut start = vec![0usize; n + 1];
+    for p in found.iter().flatten() {
+        start[p.i as usize + 1] += 1;
+    }
+    for k in 0..n {
+        start[k + 1] += start[k];
+    }
+    let mut fill = start.clone();
+    let mut pairs = vec![
+        Pair {
+            i: 0,
+            j: 0,
+            image: 0
+        };
+        start[n]
+    ];
+    for p in found.into_iter().flatten() {
+        pairs[fill[p.i as usize]] = p;
+        fill[p.i as usize] += 1;
+    }
+    for w in start.windows(2) {
+        pairs[w[0]..w[1]].sort_unstable();
+    }
+    pairs
+}
+
+/// Uniform grid of cubic cells of edge `size` over the bounding box of some points.
+struct Grid {
+    origin: DVec3,
+    inv_size: f64,
+    dims: [usize; 3],
+}
+
+impl Grid {
+    fn new(points: impl Iterator<Item = DVec3>, size: f64) -> Self {
+        let mut lo = DVec3::splat(f64::INFINITY);
+        let mut hi = DVec3::splat(f64::NEG_INFINITY);
+        for x in points {
+            lo = lo.min(x);
+            hi = hi.max(x);
+        }
+        let extent = hi - lo;
+        let dims = [
+            (extent.x / size) as usize + 1,
+            (extent.y / size) as usize + 1,
+            (extent.z / size) as usize + 1,
+        ];
+        Self {
+            origin: lo,
+            inv_size: 1.0 / size,
+            dims,
+        }
+    }
+
+    fn len(&self) -> usize {
+        self.dims[0] * self.dims[1] * self.dims[2]
+    }
+
+    fn index(&self, x: DVec3) -> usize {
+        let r = (x - self.origin) * self.inv_size;
+        let c = |v: f64, d: usize| (v.max(0.0) as usize).min(d - 1);
+        self.flat(
+            c(r.x, self.dims[0]),
+            c(r.y, self.dims[1]),
+            c(r.z, self.dims[2]),
+        )
+    }
+
+    fn flat(&self, x: usize, y: usize, z: usize) -> usize {
+        (z * self.dims[1] + y) * self.dims[0] + x
+    }
+}
