@@ -159,9 +159,9 @@ fn sort_by_first(found: Vec<Vec<Pair>>, n: usize) -> Vec<Pair> {
         pairs[fill[p.i as usize]] = p;
         fill[p.i as usize] += 1;
     }
-    for w in start.windows(2) {
-        pairs[w[0]..w[1]].sort_unstable();
-    }
+    pairs
+        .par_chunk_by_mut(|a, b| a.i == b.i)
+        .for_each(|own| own.sort_unstable());
     pairs
 }
 

@@ -272,7 +272,7 @@ fn carry_history(
             // A contact whose pair left the list (beyond reach) has ended.
             let from = first_start[key.i as usize] as usize;
             let to = first_start[key.i as usize + 1] as usize;
-            let k = pairs[from..to].binary_search(&key).ok()?;
+            let k = pairs[from..to].iter().position(|p| *p == key)?;
             Some((from + k, s))
         })
         .collect();
