@@ -8,18 +8,20 @@ use std::path::{Path, PathBuf};
 use anyhow::Context;
 
 use crate::params::Params;
-use crate::prepare::{SettleReport, prepare_bed};
+use crate::prepare::{SETTLE_SKIN_FRACTION, SettleReport, prepare_bed};
 use crate::simulation::Simulation;
 use crate::snapshot::{Snapshot, fnv1a};
 
-/// Hash of the parameters a bed depends on (kc, Ω, duration, time step of the sheared run
-/// and recording settings excluded).
+/// Hash of the parameters a bed depends on (kc, Ω, duration, time step and Verlet skin of
+/// the sheared run and recording settings excluded).
 pub fn bed_key(params: &Params) -> u64 {
     let mut p = params.clone();
     p.material.kc = 0.0;
     p.drive.omega = 0.0;
     p.drive.duration = 0.0;
     p.time.dt_fraction = 1.0;
+    // The bed is settled with a fixed skin; the run's own is applied when the shear starts.
+    p.time.skin_fraction = SETTLE_SKIN_FRACTION;
     p.name = String::new();
     p.record = Default::default();
     // The preparation's own version: bump it when preparing the same parameters gives a

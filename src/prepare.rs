@@ -118,7 +118,7 @@ pub fn settle(
         damping: params.prepare.settle_damping,
     };
     let dt = derived.contact_duration / params.prepare.settle_dt_fraction;
-    let skin = params.time.skin_fraction * derived.min_radius;
+    let skin = SETTLE_SKIN_FRACTION * derived.min_radius;
     let top = particles.pos.iter().map(|x| x.z).fold(0.0, f64::max);
     let mut sim = Simulation::new(cell, law, particles, env, dt, skin);
     // No bed can be settled before the top particle has fallen to the bottom.
@@ -195,6 +195,12 @@ pub fn glue_to_walls(sim: &mut Simulation, gap: f64) -> (usize, usize) {
     (fixed, turning)
 }
 
+/// Verlet skin of the settling, as a fraction of the smallest radius. Fixed, not the
+/// preset's `time.skin_fraction`: particles fall and rearrange fast while settling, and the
+/// run applies its own skin when the shear starts ([`start_shear`]), so the settled bed (and
+/// its cache key, [`crate::bed::bed_key`]) does not depend on the run's skin.
+pub const SETTLE_SKIN_FRACTION: f64 = 0.2;
+
 /// Inserts, settles and glues: a bed ready for shear (kc = 0, Ω = 0, time 0).
 pub fn prepare_bed(params: &Params) -> (Simulation, SettleReport) {
     let derived = params.derived();
@@ -220,6 +226,14 @@ pub fn start_shear(sim: &mut Simulation, params: &Params) {
         omega: d.omega_rad,
         damping: 0.0,
     };
+    // The skin is the run's: a bed saved with another one (`--bed` with `--set
+    // time.skin_fraction=...`) gets its list rebuilt with this one. The forces do not
+    // depend on the skin, only the cost does (more list pairs, fewer rebuilds).
+    let skin = params.time.skin_fraction * d.min_radius;
+    if sim.neighbors.skin != skin {
+        sim.neighbors.skin = skin;
+        sim.rebuild();
+    }
     let w = d.omega_rad;
     let p = &mut sim.particles;
     for i in 0..p.len() {

@@ -76,3 +76,48 @@ fn same_seed_gives_the_same_trajectory_for_any_thread_count() {
     assert_eq!(one, run(2), "1 vs 2 threads");
     assert_eq!(one, run(1), "repeat with 1 thread");
 }
+
+/// The skin is the run's, not the bed's: a larger one gives a longer list, fewer rebuilds
+/// and the same forces (pairs beyond contact add nothing), before and after rebuilds at
+/// different times.
+#[test]
+fn the_run_sets_the_skin_and_the_forces_do_not_depend_on_it() {
+    let (params, bed, _) = teaching_bed();
+    // A fast drive, so that both lists are rebuilt within a few hundred steps.
+    let mut narrow = params.clone();
+    narrow.drive.omega *= 20.0;
+    let mut wide = narrow.clone();
+    wide.time.skin_fraction = 3.0 * narrow.time.skin_fraction;
+    let (mut a, mut b) = (bed.clone(), bed.clone());
+    start_shear(&mut a, &narrow);
+    start_shear(&mut b, &wide);
+    let a_min = params.derived().min_radius;
+    assert_eq!(a.neighbors.skin, narrow.time.skin_fraction * a_min);
+    assert_eq!(b.neighbors.skin, wide.time.skin_fraction * a_min);
+    assert!(
+        b.neighbors.pairs.len() > a.neighbors.pairs.len(),
+        "{} list pairs with the wide skin, {} with the preset's",
+        b.neighbors.pairs.len(),
+        a.neighbors.pairs.len()
+    );
+    let (a0, b0) = (a.rebuilds, b.rebuilds);
+    for _ in 0..3 {
+        let scale = a
+            .particles
+            .force
+            .iter()
+            .map(|f| f.length())
+            .fold(0.0, f64::max);
+        for (k, (fa, fb)) in a.particles.force.iter().zip(&b.particles.force).enumerate() {
+            assert!(
+                (*fa - *fb).length() <= 1e-12 * scale,
+                "particle {k}: {fa} vs {fb}"
+            );
+        }
+        a.run_steps(300);
+        b.run_steps(300);
+    }
+    let (ra, rb) = (a.rebuilds - a0, b.rebuilds - b0);
+    println!("{ra} rebuilds with the preset's skin, {rb} with three times that");
+    assert!(rb >= 1 && ra > rb, "{ra} against {rb} rebuilds");
+}
