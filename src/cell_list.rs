@@ -17,6 +17,13 @@ use crate::geometry::Cell;
 use crate::neighbor::Pair;
 use crate::particles::{Kind, Particles};
 
+/// What a slot holds before a pair is written into it (never read as a pair).
+const FILLER: Pair = Pair {
+    i: 0,
+    j: 0,
+    image: 0,
+};
+
 /// A point of the cell list, in cell order.
 #[derive(Clone, Copy, Debug)]
 struct Point {
@@ -93,7 +100,7 @@ pub fn candidate_pairs(particles: &Particles, cell: &Cell, skin: f64) -> Vec<Pai
                         // Room for every point of the run; each is written, and kept (the
                         // length advanced) only if it pairs: no branch on the test, which
                         // is as good as random.
-                        found.resize(len + run.len(), Pair::default());
+                        found.resize(len + run.len(), FILLER);
                         for &b in run {
                             // Two images pair as their particles do; a particle never
                             // pairs with its own image.
@@ -147,14 +154,7 @@ fn sort_by_first(found: Vec<Vec<Pair>>, n: usize) -> Vec<Pair> {
         start[k + 1] += start[k];
     }
     let mut fill = start.clone();
-    let mut pairs = vec![
-        Pair {
-            i: 0,
-            j: 0,
-            image: 0
-        };
-        start[n]
-    ];
+    let mut pairs = vec![FILLER; start[n]];
     for p in found.into_iter().flatten() {
         pairs[fill[p.i as usize]] = p;
         fill[p.i as usize] += 1;

@@ -1,5 +1,6 @@
-//! Neighbour search: a Verlet list with skin, built from a cell list over the particles and
-//! the images of those near the lower periodic plane.
+//! Neighbour search: a Verlet list with skin, built from the candidate pairs of a cell list
+//! over the particles and the images of those near the lower periodic plane
+//! ([`crate::cell_list`]).
 //!
 //! Every candidate pair is stored once, canonically as (i, j, k) with i < j, meaning
 //! particle i against the image R(k·Θ)·x_j. Contact history lives beside the pair and is
@@ -15,9 +16,7 @@ use crate::geometry::Cell;
 use crate::particles::{Kind, Particles};
 
 /// Particle `i` against the image R(image·Θ)·x_j of particle `j`, with i < j.
-#[derive(
-    Clone, Copy, Debug, Default, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize,
-)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
 pub struct Pair {
     pub i: u32,
     pub j: u32,
