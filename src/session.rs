@@ -105,8 +105,8 @@ pub struct Summary {
     pub band: Option<BandFit>,
     pub stats: Stats,
     pub inertial_number: Option<f64>,
-    /// Neighbour-list rebuilds since the bed was loaded or prepared: with the skin, what a
-    /// fast shear costs beyond its steps.
+    /// Neighbour-list rebuilds in this session (the start of the shear included): with the
+    /// skin, what a fast shear costs beyond its steps.
     pub rebuilds: u64,
 }
 
@@ -134,6 +134,9 @@ pub struct Session {
     /// A mobile particle above this height means the run blew up \[m\].
     ceiling: f64,
     started: Instant,
+    /// The simulation's rebuild count when the session took it (a saved state carries its
+    /// count, settling included).
+    rebuilds_at_start: u64,
     last_frame: (Instant, u64),
     last_band: Option<BandFit>,
     last_stats: Stats,
@@ -218,6 +221,7 @@ impl Session {
             max_segments: params.record.max_force_segments,
         };
         let ceiling = 10.0 * bed_height(&sim.particles).max(1e-3);
+        let rebuilds_at_start = sim.rebuilds;
         Self {
             params,
             sim,
@@ -236,6 +240,7 @@ impl Session {
             average_from: 0.0,
             ceiling,
             started: Instant::now(),
+            rebuilds_at_start,
             last_frame: (Instant::now(), 0),
             last_band: None,
             last_stats: Stats::default(),
@@ -544,7 +549,7 @@ impl Session {
             band: self.last_band,
             stats: self.last_stats,
             inertial_number: self.inertial_number(),
-            rebuilds: self.sim.rebuilds,
+            rebuilds: self.sim.rebuilds - self.rebuilds_at_start,
         };
         let results = self.results();
         if let Some(mut r) = self.recorder.take() {
