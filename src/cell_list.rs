@@ -81,7 +81,8 @@ pub fn candidate_pairs(particles: &Particles, cell: &Cell, skin: f64) -> Vec<Pai
             let (y, z) = (row % ny, row / ny);
             let mut len = found.len();
             for x in 0..nx {
-                let own_row = start[grid.flat((x + 1).min(nx - 1), y, z) + 1];
+                // End of the run through this cell and the next one of its row.
+                let own_end = start[grid.flat((x + 1).min(nx - 1), y, z) + 1];
                 let (x_lo, x_hi) = (x.saturating_sub(1), (x + 1).min(nx - 1));
                 let ahead = [
                     (y + 1, z),
@@ -95,7 +96,7 @@ pub fn candidate_pairs(particles: &Particles, cell: &Cell, skin: f64) -> Vec<Pai
                 });
                 for ia in start[grid.flat(x, y, z)]..start[grid.flat(x, y, z) + 1] {
                     let a = sorted[ia];
-                    for run in std::iter::once(ia + 1..own_row).chain(ahead.clone()) {
+                    for run in std::iter::once(ia + 1..own_end).chain(ahead.clone()) {
                         let run = &sorted[run];
                         // Room for every point of the run; each is written, and kept (the
                         // length advanced) only if it pairs: no branch on the test, which
