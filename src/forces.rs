@@ -143,7 +143,9 @@ fn pair_force(
 
 /// Force and torque of the three smooth walls on a mobile particle at `x` with velocity
 /// `v`, angular velocity `w` and radius `a`, updating its wall contact history. A wall acts
-/// as a particle of infinite radius: d_eff = 2a.
+/// as a particle of infinite radius: d_eff = 2a. `held` says whether `states` may hold a
+/// history (false: all three are fresh, every bit zero), so that the ~90 % of particles
+/// away from every wall never touch their 96 bytes of wall history.
 #[allow(clippy::too_many_arguments)]
 #[inline]
 fn wall_forces(
@@ -152,6 +154,7 @@ fn wall_forces(
     w: DVec3,
     a: f64,
     states: &mut [ContactState; 3],
+    held: &mut bool,
     cell: &Cell,
     law: &ContactLaw,
     omega: f64,
@@ -162,9 +165,13 @@ fn wall_forces(
     // Most particles touch no wall: one square root decides that for all three.
     let r = x.truncate().length();
     if x.z >= a && r - cell.inner_radius >= a && cell.outer_radius - r >= a {
-        *states = [ContactState::default(); 3];
+        if *held {
+            *states = [ContactState::default(); 3];
+            *held = false;
+        }
         return (force, torque);
     }
+    *held = true;
     let delta_star = law.delta_star(2.0 * a);
     for (slot, wall) in Wall::ALL.into_iter().enumerate() {
         let state = &mut states[slot];
@@ -354,7 +361,8 @@ impl PairPass<'_> {
 /// gravity and the kick. Every particle sums its terms in the same fixed order (the
 /// block's pairs in list order, then the slots in pair order, then walls), and the blocks
 /// depend on the bed only, so results are identical for any thread count. `reactions` is
-/// scratch space.
+/// scratch space; `wall_held[p]` says whether particle p's wall history may be non-zero
+/// (see [`wall_held`]), and is kept so.
 ///
 /// With `next`, the gather goes on, particle by particle, with the next step's half kick
 /// and drift ([`Drift::particle`]; nothing else reads a particle's position or velocity
@@ -366,6 +374,7 @@ pub fn compute_forces(
     neighbors: &mut NeighborList,
     records: Option<&mut Vec<PairForce>>,
     reactions: &mut Vec<Reaction>,
+    wall_held: &mut [bool],
     cell: &Cell,
     law: &ContactLaw,
     env: Environment,
@@ -373,6 +382,7 @@ pub fn compute_forces(
     kick: f64,
     next: Option<&Drift>,
 ) -> f64 {
+    assert_eq!(wall_held.len(), particles.len(), "a wall flag per particle");
     let mut records = records.map(|r| {
         r.resize(neighbors.pairs.len(), PairForce::default());
         &mut r[..]
@@ -447,12 +457,12 @@ pub fn compute_forces(
     force
         .par_iter_mut()
         .zip(torque.par_iter_mut())
-        .zip(wall_contacts.par_iter_mut())
+        .zip(wall_contacts.par_iter_mut().zip(wall_held.par_iter_mut()))
         .zip(pos.par_iter_mut())
         .zip(vel.par_iter_mut().zip(ang_vel.par_iter_mut()))
         .enumerate()
         .with_min_len(64)
-        .map(|(p, ((((f, t), wall_states), x), (v, w)))| {
+        .map(|(p, ((((f, t), (wall_states, held)), x), (v, w)))| {
             let a = radius[p];
             let m = mass[p];
             let mut fp = *f;
@@ -462,7 +472,8 @@ pub fn compute_forces(
                 tp += r.torque;
             }
             if kind[p] == Kind::Mobile {
-                let (fw, tw) = wall_forces(*x, *v, *w, a, wall_states, cell, law, env.omega, dt);
+                let (fw, tw) =
+                    wall_forces(*x, *v, *w, a, wall_states, held, cell, law, env.omega, dt);
                 fp += fw - DVec3::new(0.0, 0.0, m * env.gravity) - env.damping * m * *v;
                 tp += tw - env.damping * 0.4 * m * a * a * *w;
                 if kick > 0.0 {
@@ -474,6 +485,20 @@ pub fn compute_forces(
             next.map_or(0.0, |d| d.particle(p, kind[p], x, v, w, fp, tp, m, a))
         })
         .reduce(|| 0.0, f64::max)
+}
+
+/// For every particle, whether any of its wall histories has a bit set: the flags that
+/// [`compute_forces`] keeps, for a state whose histories were set elsewhere (loaded,
+/// renumbered, edited).
+pub fn wall_held(particles: &Particles) -> Vec<bool> {
+    let fresh = |s: &ContactState| {
+        s.delta_max.to_bits() == 0 && s.xi.to_array().iter().all(|c| c.to_bits() == 0)
+    };
+    particles
+        .wall_contacts
+        .par_iter()
+        .map(|states| !states.iter().all(fresh))
+        .collect()
 }
 
 #[cfg(test)]
@@ -530,6 +555,7 @@ mod tests {
             &mut list,
             Some(&mut out),
             &mut reactions,
+            &mut wall_held(&p),
             &cell,
             &law,
             env,

@@ -4,7 +4,7 @@ use glam::DVec3;
 use rayon::prelude::*;
 
 use crate::contact::ContactLaw;
-use crate::forces::{Environment, PairForce, Reaction, compute_forces};
+use crate::forces::{self, Environment, PairForce, Reaction, compute_forces};
 use crate::geometry::Cell;
 use crate::integrator::{Drift, kick_drift};
 use crate::neighbor::{Carry, NeighborList};
@@ -27,6 +27,9 @@ pub struct Simulation {
     records_at: Option<u64>,
     /// Scratch space of the force pass (reactions handed to second partners).
     reactions: Vec<Reaction>,
+    /// Whether each particle's wall history may be non-zero ([`forces::wall_held`]):
+    /// derived from the particles at every run of steps, since they are public.
+    wall_held: Vec<bool>,
     pub env: Environment,
     /// Time step \[s\].
     pub dt: f64,
@@ -124,6 +127,7 @@ impl Simulation {
             pair_forces: Vec::new(),
             records_at: None,
             reactions: Vec::new(),
+            wall_held: Vec::new(),
             env,
             dt,
             time: 0.0,
@@ -146,6 +150,7 @@ impl Simulation {
             return;
         }
         let _awake = pool::WorkersAwake::new();
+        self.wall_held = forces::wall_held(&self.particles);
         let drift = Drift::new(self.dt, self.env.omega, &self.neighbors.reference);
         let mut moved2 = kick_drift(&mut self.particles, &drift);
         for k in 0..n {
@@ -183,6 +188,7 @@ impl Simulation {
             &mut self.neighbors,
             records.then_some(&mut self.pair_forces),
             &mut self.reactions,
+            &mut self.wall_held,
             &self.cell,
             &self.law,
             self.env,
@@ -197,6 +203,7 @@ impl Simulation {
     /// Re-evaluates forces at the current state without advancing time (dt = 0 adds no
     /// tangential slip), e.g. after the contact law changed.
     pub fn refresh_forces(&mut self) {
+        self.wall_held = forces::wall_held(&self.particles);
         self.evaluate_forces(0.0, 0.0, true, false);
     }
 
@@ -215,6 +222,7 @@ impl Simulation {
             + bytes(&p.mass[..])
             + bytes(&p.kind[..])
             + bytes(&p.wall_contacts[..])
+            + bytes(&self.wall_held[..])
             + bytes(&n.pairs[..])
             + n.states.bytes()
             + bytes(&n.d_eff[..])
@@ -232,11 +240,13 @@ impl Simulation {
         let mut particles = self.particles.clone();
         let mut neighbors = self.neighbors.clone();
         self.records_at = Some(self.steps);
+        let mut held = forces::wall_held(&particles);
         compute_forces(
             &mut particles,
             &mut neighbors,
             Some(&mut self.pair_forces),
             &mut self.reactions,
+            &mut held,
             &self.cell,
             &self.law,
             self.env,
@@ -300,6 +310,7 @@ impl Simulation {
             new_index: new_index.as_deref(),
         };
         self.neighbors = NeighborList::build(p, cell, self.neighbors.skin, Some(carry));
+        self.wall_held = forces::wall_held(p);
         self.records_at = None;
         self.rebuilds += 1;
     }
