@@ -494,6 +494,38 @@ impl Simulation {
 mod tests {
     use super::*;
 
+    /// A wall history set from outside (the particles are public) is seen by the next run
+    /// of steps: a particle moved away from every wall forgets it at once, even though the
+    /// force pass skips the wall histories of particles it last saw away from the walls.
+    #[test]
+    fn a_particle_away_from_the_walls_forgets_its_wall_history() {
+        use crate::contact::ContactState;
+        let mut sim = Simulation::random_packing(50, 0.004);
+        sim.run_steps(2);
+        // A mobile particle clear of the bottom and both cylinders (radii 0.01 and 0.03 m),
+        // left where it is, so that no rebuild comes between.
+        let p = &mut sim.particles;
+        let clear = |k: usize| {
+            let (x, a, r) = (p.pos[k], p.radius[k], p.pos[k].truncate().length());
+            x.z > 2.0 * a && r - 0.01 > 2.0 * a && 0.03 - r > 2.0 * a
+        };
+        let k = (0..p.len())
+            .find(|&k| p.kind[k] == Kind::Mobile && clear(k))
+            .unwrap();
+        let rebuilds = sim.rebuilds;
+        p.wall_contacts[k][2] = ContactState {
+            delta_max: 1e-6,
+            xi: DVec3::new(1e-7, 0.0, 0.0),
+        };
+        sim.run_steps(1);
+        assert_eq!(sim.rebuilds, rebuilds, "no rebuild in between");
+        assert_eq!(
+            sim.particles.wall_contacts[k],
+            [ContactState::default(); 3],
+            "a particle away from every wall keeps no wall history"
+        );
+    }
+
     /// [`Simulation::random_packing`] of 800 particles.
     fn packing() -> Simulation {
         Simulation::random_packing(800, 0.004)
