@@ -39,11 +39,12 @@ struct Point {
     mobile: bool,
 }
 
-/// All interacting pairs within a_i + a_j + skin, each once, sorted by (i, j, image).
-pub fn candidate_pairs(particles: &Particles, cell: &Cell, skin: f64) -> Vec<Pair> {
+/// All interacting pairs within a_i + a_j + skin, each once, sorted by (i, j, image), and
+/// where each particle's pairs start: the pairs of p are `first_start[p]..first_start[p + 1]`.
+pub fn candidate_pairs(particles: &Particles, cell: &Cell, skin: f64) -> (Vec<Pair>, Vec<u32>) {
     let n = particles.len();
     if n == 0 {
-        return Vec::new();
+        return (Vec::new(), vec![0]);
     }
     let (pos, radius, kind) = (&particles.pos, &particles.radius, &particles.kind);
     let a_max = radius.iter().cloned().fold(0.0, f64::max);
@@ -144,10 +145,10 @@ fn counting_sort(points: &[Point], cell_of: &[usize], cells: usize) -> (Vec<usiz
     (start, sorted)
 }
 
-/// The pairs sorted by (i, j, image): a counting sort by i, then each particle's few
-/// pairs by (j, image).
-fn sort_by_first(found: Vec<Vec<Pair>>, n: usize) -> Vec<Pair> {
-    let mut start = vec![0usize; n + 1];
+/// The pairs sorted by (i, j, image), and where each particle's pairs start: a counting
+/// sort by i, then each particle's few pairs by (j, image).
+fn sort_by_first(found: Vec<Vec<Pair>>, n: usize) -> (Vec<Pair>, Vec<u32>) {
+    let mut start = vec![0u32; n + 1];
     for p in found.iter().flatten() {
         start[p.i as usize + 1] += 1;
     }
@@ -155,15 +156,15 @@ fn sort_by_first(found: Vec<Vec<Pair>>, n: usize) -> Vec<Pair> {
         start[k + 1] += start[k];
     }
     let mut fill = start.clone();
-    let mut pairs = vec![FILLER; start[n]];
+    let mut pairs = vec![FILLER; start[n] as usize];
     for p in found.into_iter().flatten() {
-        pairs[fill[p.i as usize]] = p;
+        pairs[fill[p.i as usize] as usize] = p;
         fill[p.i as usize] += 1;
     }
     pairs
         .par_chunk_by_mut(|a, b| a.i == b.i)
         .for_each(|own| own.sort_unstable());
-    pairs
+    (pairs, start)
 }
 
 /// Uniform grid of cubic cells of edge `size` over the bounding box of some points.

@@ -121,7 +121,7 @@ impl NeighborList {
     /// Builds the list for the current positions, carrying over the history of an old
     /// list if given.
     pub fn build(particles: &Particles, cell: &Cell, skin: f64, carry: Option<Carry>) -> Self {
-        let pairs = candidate_pairs(particles, cell, skin);
+        let (pairs, first_start) = candidate_pairs(particles, cell, skin);
         let n = particles.len();
         let radius = &particles.radius;
         let d_eff = pairs
@@ -133,16 +133,11 @@ impl NeighborList {
             .collect();
         let block = block_size(n);
         let crosses = |p: &Pair| p.i as usize / block != p.j as usize / block;
-        let mut first_start = vec![0u32; n + 1];
         let mut second_count = vec![0u32; n + 1];
-        for p in &pairs {
-            first_start[p.i as usize + 1] += 1;
-            if crosses(p) {
-                second_count[p.j as usize + 1] += 1;
-            }
+        for p in pairs.iter().filter(|p| crosses(p)) {
+            second_count[p.j as usize + 1] += 1;
         }
         for k in 0..n {
-            first_start[k + 1] += first_start[k];
             second_count[k + 1] += second_count[k];
         }
         let mut states = ContactStates::new(pairs.len());
@@ -220,7 +215,8 @@ impl NeighborList {
     }
 }
 
-/// Whether a pair can interact at all: two glued particles never do.
+/// Whether a pair can interact at all: two glued particles never do (the cell list makes
+/// the same test with each point's mobility copied beside it, [`crate::cell_list`]).
 fn interacts(kind: &[Kind], a: usize, b: usize) -> bool {
     kind[a] == Kind::Mobile || kind[b] == Kind::Mobile
 }

@@ -495,7 +495,7 @@ mod tests {
     use super::*;
 
     /// A wall history set from outside (the particles are public) is seen by the next run
-    /// of steps: a particle moved away from every wall forgets it at once, even though the
+    /// of steps: a particle away from every wall forgets it at the next step, although the
     /// force pass skips the wall histories of particles it last saw away from the walls.
     #[test]
     fn a_particle_away_from_the_walls_forgets_its_wall_history() {
