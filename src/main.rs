@@ -515,13 +515,18 @@ fn open_session(args: &RunArgs) -> anyhow::Result<(Session, Option<PathBuf>)> {
     Ok((session, file))
 }
 
-/// Output paths beside the recording (or under recordings/ without one).
-fn sibling(file: &Option<PathBuf>, session: &Session, extension: &str) -> PathBuf {
+/// Output paths beside the recording. A run without a recording file names its outputs
+/// `recordings/<preset>-kc<kc>-unrecorded.*` (`--no-record`) or `-live.*` (streamed to a
+/// viewer), so that it never overwrites the state, results and checkpoint of a recorded
+/// run of the same preset and kc.
+fn sibling(file: &Option<PathBuf>, args: &RunArgs, session: &Session, extension: &str) -> PathBuf {
     match file {
         Some(f) => f.with_extension(extension),
         None => PathBuf::from(format!(
-            "recordings/{}-kc{}.{extension}",
-            session.params.name, session.params.material.kc
+            "recordings/{}-kc{}-{}.{extension}",
+            session.params.name,
+            session.params.material.kc,
+            if args.no_record { "unrecorded" } else { "live" }
         )),
     }
 }
@@ -534,7 +539,7 @@ fn run(args: &RunArgs) -> anyhow::Result<()> {
         signal_hook::flag::register_conditional_shutdown(signal, 130, Arc::clone(&stop))?;
         signal_hook::flag::register(signal, Arc::clone(&stop))?;
     }
-    let checkpoint = sibling(&file, &session, "ckpt");
+    let checkpoint = sibling(&file, args, &session, "ckpt");
     let mut session = session
         .with_checkpoints(checkpoint.clone())
         .with_stop_flag(Arc::clone(&stop));
@@ -577,13 +582,13 @@ fn run(args: &RunArgs) -> anyhow::Result<()> {
     let results_dir = args
         .results
         .clone()
-        .unwrap_or_else(|| sibling(&file, &session, "results"));
+        .unwrap_or_else(|| sibling(&file, args, &session, "results"));
     if let Some((results, fields)) = session.results() {
         session.sim.ensure_pair_records();
         write_results(&results, &fields, &session.sim, &results_dir)?;
         eprintln!("{}", results.one_line());
     }
-    let state = sibling(&file, &session, "state");
+    let state = sibling(&file, args, &session, "state");
     let (session_name, session_kc) = (session.params.name.clone(), session.params.material.kc);
     let snapshot = Snapshot::take(&mut session.sim);
     snapshot.save(&state)?;

@@ -303,3 +303,58 @@ fn a_killed_run_leaves_a_readable_recording_and_a_checkpoint() {
         String::from_utf8_lossy(&resumed.stderr)
     );
 }
+
+/// A run without a recording writes its state, results and checkpoint under its own name,
+/// so a check run (`--no-record`) after a recorded run leaves the recorded run's outputs
+/// as they were.
+#[test]
+fn an_unrecorded_run_leaves_the_recorded_runs_outputs_alone() {
+    let params = scene::tiny_params();
+    let dir = scene::scratch("unrecorded");
+    let preset = scene::write_preset(&params, &dir);
+    let run = |extra: &[&str]| {
+        let out = Command::new(env!("CARGO_BIN_EXE_shearband"))
+            .args(["run", "--preset", preset.to_str().unwrap()])
+            .args(extra)
+            .current_dir(&dir)
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
+        assert!(out.status.success(), "{stderr}");
+        stderr
+    };
+    let stem = dir.join(format!("recordings/tiny-kc{}", params.material.kc));
+    let file = |suffix: &str| std::path::PathBuf::from(format!("{}{suffix}", stem.display()));
+    run(&["--duration", "0.01"]);
+    let recorded = [".rrd", ".state", ".ckpt", ".results/run.json"]
+        .map(|s| std::fs::read(file(s)).unwrap_or_else(|e| panic!("{s}: {e}")));
+    let stderr = run(&["--duration", "0.02", "--no-record"]);
+    for (s, before) in [".rrd", ".state", ".ckpt", ".results/run.json"]
+        .iter()
+        .zip(&recorded)
+    {
+        assert_eq!(
+            &std::fs::read(file(s)).unwrap(),
+            before,
+            "{s} was overwritten"
+        );
+    }
+    // The unrecorded run's own outputs: a state 0.02 s in, not the recorded run's 0.01 s.
+    let state = file("-unrecorded.state");
+    let name = state.file_name().unwrap().to_str().unwrap();
+    assert!(
+        stderr.contains(name),
+        "the run names its state file: {stderr}"
+    );
+    let later = shearband::snapshot::Snapshot::load(&state).unwrap();
+    let earlier = shearband::snapshot::Snapshot::load(&file(".state")).unwrap();
+    let dt = params.derived().dt;
+    assert!(
+        (later.time - earlier.time - 0.01).abs() < 1.5 * dt,
+        "{} {}",
+        later.time,
+        earlier.time
+    );
+    assert!(file("-unrecorded.results/run.json").exists());
+    assert!(!file("-unrecorded.rrd").exists());
+}
