@@ -104,3 +104,28 @@ pub fn run(
         }
     })
 }
+
+/// Streaming bandwidth of one core over a working set of `bytes` \[B/s\]: the triad
+/// b\[i\] += s·a\[i\] over two arrays of half the size each, best of three timings, counting
+/// 24 bytes per element (two reads, one write). A step touches its state about once, so a
+/// bed whose state is beyond this machine's share of the last-level cache steps at the
+/// lower figure (docs/performance.md, "Scaling").
+pub fn triad_bandwidth(bytes: usize) -> f64 {
+    let n = (bytes / 16).max(1024);
+    let a = vec![1.0f64; n];
+    let mut b = vec![0.5f64; n];
+    // About 1.6 GB streamed per timing, whatever the size.
+    let reps = (1e8 / n as f64).ceil() as usize;
+    let mut best = 0.0f64;
+    for _ in 0..3 {
+        let t0 = Instant::now();
+        for _ in 0..reps {
+            for (y, x) in b.iter_mut().zip(&a) {
+                *y += 1e-9 * x;
+            }
+            std::hint::black_box(&mut b);
+        }
+        best = best.max((24 * n * reps) as f64 / t0.elapsed().as_secs_f64());
+    }
+    best
+}

@@ -342,9 +342,11 @@ fn dispatch(command: Command) -> anyhow::Result<()> {
                 bed.particles.len(),
                 params.derived().dt
             );
+            let mut state_bytes = 0;
             for t in threads.split(',') {
                 let t: usize = t.trim().parse().context("--threads")?;
                 let r = shearband::bench::run(&bed, &params, t, steps / 10, steps, repeat);
+                state_bytes = r.memory_bytes;
                 let rates = r.rates();
                 println!(
                     "threads {}: {:.3e} particle-steps/s (median of {}, range {:.3e}-{:.3e}; \
@@ -366,6 +368,14 @@ fn dispatch(command: Command) -> anyhow::Result<()> {
                     r.memory_bytes as f64 / r.particles as f64
                 );
             }
+            // The state's size against what one core streams in and beyond the cache.
+            println!(
+                "memory: one core streams {:.1} GB/s over a working set of the state's \
+                 {:.0} MB, {:.1} GB/s over 8 MB",
+                shearband::bench::triad_bandwidth(state_bytes) / 1e9,
+                state_bytes as f64 / 1e6,
+                shearband::bench::triad_bandwidth(8 << 20) / 1e9
+            );
             if let Some(peak) = shearband::trade::peak_memory_bytes() {
                 println!(
                     "peak resident memory of the process: {:.1} MB ({:.0} bytes/particle)",
