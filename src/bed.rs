@@ -27,8 +27,9 @@ pub fn bed_key(params: &Params) -> u64 {
     // The preparation's own version: bump it when preparing the same parameters gives a
     // different bed (2: particles numbered along a Morton curve; 3: large beds renumbered at
     // every rebuild, and particles carry their identity; 4: small beds in about 16 blocks of
-    // the pair pass, which sums their forces in another order), so old caches are not used.
-    let text = format!("bed v4\n{}", toml::to_string(&p).expect("params serialize"));
+    // the pair pass, which sums their forces in another order; 5: beds of 2048-4095
+    // particles renumbered too), so old caches are not used.
+    let text = format!("bed v5\n{}", toml::to_string(&p).expect("params serialize"));
     fnv1a(text.as_bytes())
 }
 

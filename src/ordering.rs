@@ -11,11 +11,13 @@
 use glam::DVec3;
 use rayon::prelude::*;
 
-/// Beds of at least this many particles are renumbered at every rebuild. A smaller bed's
-/// step state (about 780 B per particle) fits in a 2 MB L2 cache, where the order does
-/// not matter; and the particles of small scenes keep their numbers, so small tests and
-/// the `teaching` run are unaffected.
-pub const RENUMBER_MIN: usize = 4096;
+/// Beds of at least this many particles are renumbered at every rebuild. The order
+/// matters even where the state fits in the L2 cache: on the 2 750-particle teaching bed
+/// (60°) a Morton order halves the pairs across blocks (41 % → 21 %), +6-8 % on one thread
+/// and +8-10 % on two. On the 1 375-particle `teaching` bed the effect was within the
+/// noise (−4 % to +7 %), so scenes below this size keep their numbers, and with them the
+/// `teaching` run's bits (docs/performance.md, session 8).
+pub const RENUMBER_MIN: usize = 2048;
 
 /// Interleaves the low 21 bits of three lattice indices (Morton / Z-order code).
 pub fn morton(x: u64, y: u64, z: u64) -> u64 {
