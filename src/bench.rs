@@ -114,7 +114,7 @@ pub fn triad_bandwidth(bytes: usize) -> f64 {
     let n = (bytes / 16).max(1024);
     let a = vec![1.0f64; n];
     let mut b = vec![0.5f64; n];
-    // About 1.6 GB streamed per timing, whatever the size.
+    // At least 10⁸ elements (2.4 GB) per timing, whatever the size.
     let reps = (1e8 / n as f64).ceil() as usize;
     let mut best = 0.0f64;
     for _ in 0..3 {
