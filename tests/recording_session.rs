@@ -325,14 +325,11 @@ fn an_unrecorded_run_leaves_the_recorded_runs_outputs_alone() {
     };
     let stem = dir.join(format!("recordings/tiny-kc{}", params.material.kc));
     let file = |suffix: &str| std::path::PathBuf::from(format!("{}{suffix}", stem.display()));
+    let outputs = [".rrd", ".state", ".ckpt", ".results/run.json"];
     run(&["--duration", "0.01"]);
-    let recorded = [".rrd", ".state", ".ckpt", ".results/run.json"]
-        .map(|s| std::fs::read(file(s)).unwrap_or_else(|e| panic!("{s}: {e}")));
+    let recorded = outputs.map(|s| std::fs::read(file(s)).unwrap_or_else(|e| panic!("{s}: {e}")));
     let stderr = run(&["--duration", "0.02", "--no-record"]);
-    for (s, before) in [".rrd", ".state", ".ckpt", ".results/run.json"]
-        .iter()
-        .zip(&recorded)
-    {
+    for (s, before) in outputs.iter().zip(&recorded) {
         assert_eq!(
             &std::fs::read(file(s)).unwrap(),
             before,
