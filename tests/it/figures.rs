@@ -4,8 +4,8 @@
 use shearband::figures::{TradePoint, write_figures, write_trade_plot};
 use shearband::measure::analysis::Results;
 
-mod common;
-use common::results::synthetic;
+use crate::common;
+use crate::common::results::synthetic;
 
 /// RGB pixels of a PNG, with its size.
 fn read_png(path: &std::path::Path) -> (u32, u32, Vec<[u8; 3]>) {

@@ -5,8 +5,7 @@ use std::path::Path;
 use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
-mod common;
-use common::scene;
+use crate::common::scene;
 
 use shearband::plan::Plan;
 use shearband::slurm::{RunEstimate, format_time};

@@ -1,10 +1,10 @@
 //! Logging of synthetic scenes and frames through the recorder, read back from the `.rrd`.
 
-mod common;
+use crate::common;
 
 use std::path::PathBuf;
 
-use common::rrd::{Rrd, read_rrd};
+use crate::common::rrd::{Rrd, read_rrd};
 use shearband::geometry::Cell;
 use shearband::measure::profile::{BandFit, Profile};
 use shearband::measure::stats::Stats;

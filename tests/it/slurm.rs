@@ -1,4 +1,4 @@
-//! A plan on a real single-node Slurm (tests/common/slurm.rs): the job array of four tiny
+//! A plan on a real single-node Slurm (tests/it/common/slurm.rs): the job array of four tiny
 //! runs and its dependent collect job, and a task requeued twice mid-run (by `scontrol
 //! requeue` and by the time-limit warning) that ends in the state of an uninterrupted run.
 //!
@@ -10,9 +10,8 @@ use std::process::{Command, Output};
 use std::sync::Mutex;
 use std::time::{Duration, Instant};
 
-mod common;
-use common::scene;
-use common::slurm::{Cluster, unavailable};
+use crate::common::scene;
+use crate::common::slurm::{Cluster, unavailable};
 
 /// One cluster at a time: the tests share the machine's cores and its node name.
 static SERIAL: Mutex<()> = Mutex::new(());

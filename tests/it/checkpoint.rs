@@ -1,8 +1,7 @@
 //! Checkpoints: a resumed run continues bit for bit; damaged files are refused clearly.
 
-mod common;
 
-use common::scene;
+use crate::common::scene;
 
 use shearband::prepare::prepare_bed;
 use shearband::session::Session;

@@ -3,12 +3,11 @@
 //! resumed run never writes over the recording it continues, and the main job, under its
 //! default names, can be run again.
 
-mod common;
 
 use std::path::Path;
 use std::process::{Command, Output};
 
-use common::scene;
+use crate::common::scene;
 use shearband::session::{Control, Session};
 use shearband::snapshot::Snapshot;
 

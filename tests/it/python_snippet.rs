@@ -5,8 +5,7 @@
 
 use std::process::Command;
 
-mod common;
-use common::scene;
+use crate::common::scene;
 
 /// The fenced Python block that follows the README's `python-snippet` marker.
 fn readme_snippet() -> String {

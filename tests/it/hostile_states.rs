@@ -8,7 +8,6 @@
 //! and the state checks. `SHEARBAND_FUZZ_CASES` sets the number of cases (2 000 by
 //! default; docs/architecture.md gives the long run).
 
-mod common;
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
@@ -17,7 +16,7 @@ use std::process::Command;
 use std::sync::OnceLock;
 use std::time::Instant;
 
-use common::scene;
+use crate::common::scene;
 use rand::{Rng, SeedableRng};
 use serde::Serialize;
 use shearband::measure::fields::{FieldAverage, Grid};

@@ -4,8 +4,7 @@
 use std::path::Path;
 use std::process::{Command, Output};
 
-mod common;
-use common::scene;
+use crate::common::scene;
 
 /// Runs `shearband ARGS` in `dir`.
 fn shearband(dir: &Path, args: &[&str]) -> Output {

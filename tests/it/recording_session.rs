@@ -1,13 +1,12 @@
 //! End-to-end recordings of real (tiny) runs, read back with Rerun's own decoder.
 
-mod common;
 
 use std::io::Write;
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-use common::rrd::read_rrd;
-use common::scene;
+use crate::common::rrd::read_rrd;
+use crate::common::scene;
 use shearband::prepare::prepare_bed;
 use shearband::recording::{Recorder, Sink};
 use shearband::session::{Control, Session};
