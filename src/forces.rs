@@ -9,7 +9,7 @@ use glam::DVec3;
 use rayon::prelude::*;
 
 use crate::contact::{
-    ContactKinematics, ContactLaw, ContactState, ContactStatesMut, KinematicsLanes,
+    ContactKinematics, ContactLaw, ContactState, ContactStatesMut, KinematicsLanes, Law, with_law,
 };
 use crate::geometry::{Cell, Wall};
 use crate::integrator::{Drift, half_kick};
@@ -54,10 +54,16 @@ unsafe impl Send for ReactionSlots {}
 unsafe impl Sync for ReactionSlots {}
 
 impl ReactionSlots {
+    /// Writes slot `slot` (bounds checked).
+    ///
+    /// # Safety
+    /// No other write to `slot` may happen during the pass and nothing may read the slots
+    /// until the pass has joined: the caller writes only slot `second_slot[g]` of its own
+    /// pair g, and those slots are a permutation (`NeighborList::build` makes them so).
     #[inline]
-    fn write(&self, slot: usize, r: Reaction) {
+    unsafe fn write(&self, slot: usize, r: Reaction) {
         assert!(slot < self.1);
-        // SAFETY: in bounds (checked) and written by this pair only (a permutation).
+        // SAFETY: in bounds (checked); exclusive by the caller's contract.
         unsafe { self.0.add(slot).write(r) }
     }
 }
@@ -80,7 +86,7 @@ type Body = (DVec3, DVec3, DVec3, f64);
 type Bodies<'a> = (&'a [DVec3], &'a [DVec3], &'a [DVec3], &'a [f64]);
 
 /// Evaluates one pair: particle i (its data in `body_i`) against R(k·Θ)·x_j;
-/// `delta_star` is the pair's δmax^p. The scalar statement of what the lanes of
+/// `d_eff` is the pair's effective diameter. The scalar statement of what the lanes of
 /// [`PairPass`] compute, kept as their test oracle.
 #[cfg(test)]
 #[allow(clippy::too_many_arguments)]
@@ -88,9 +94,9 @@ fn pair_force(
     body_i: Body,
     bodies: Bodies,
     cell: &Cell,
-    law: &ContactLaw,
+    law: &Law,
     pair: Pair,
-    delta_star: f64,
+    d_eff: f64,
     state: &mut ContactState,
     dt: f64,
 ) -> PairForce {
@@ -125,7 +131,7 @@ fn pair_force(
     let kin = ContactKinematics {
         normal: n,
         overlap,
-        delta_star,
+        d_eff,
         relative_velocity,
     };
     let crate::contact::ContactForce {
@@ -148,7 +154,7 @@ fn pair_force(
 /// away from every wall never touch their 96 bytes of wall history.
 #[allow(clippy::too_many_arguments)]
 #[inline]
-fn wall_forces(
+fn wall_forces<L: ContactLaw>(
     x: DVec3,
     v: DVec3,
     w: DVec3,
@@ -156,7 +162,7 @@ fn wall_forces(
     states: &mut [ContactState; 3],
     held: &mut bool,
     cell: &Cell,
-    law: &ContactLaw,
+    law: &L,
     omega: f64,
     dt: f64,
 ) -> (DVec3, DVec3) {
@@ -172,7 +178,7 @@ fn wall_forces(
         return (force, torque);
     }
     *held = true;
-    let delta_star = law.delta_star(2.0 * a);
+    let d_eff = 2.0 * a;
     for (slot, wall) in Wall::ALL.into_iter().enumerate() {
         let state = &mut states[slot];
         let Some((overlap, n)) = cell.wall_contact(wall, x, a) else {
@@ -186,7 +192,7 @@ fn wall_forces(
         let kin = ContactKinematics {
             normal: n,
             overlap,
-            delta_star,
+            d_eff,
             relative_velocity,
         };
         let out = law.evaluate(&kin, state, dt);
@@ -197,20 +203,20 @@ fn wall_forces(
 }
 
 /// What every block of the pair pass reads, and where it writes reactions.
-struct PairPass<'a> {
+struct PairPass<'a, L> {
     bodies: Bodies<'a>,
     cell: &'a Cell,
-    law: &'a ContactLaw,
+    /// A copy, so that the law's constants are plainly invariant in the block's loop.
+    law: L,
     pairs: &'a [Pair],
     d_eff: &'a [f64],
     first_start: &'a [u32],
     second_slot: &'a [u32],
     slots: ReactionSlots,
-    ds_per_d: f64,
     dt: f64,
 }
 
-impl PairPass<'_> {
+impl<L: ContactLaw> PairPass<'_, L> {
     /// The pairs of the block in groups of [`LANES`]: gather the partners (rotated into
     /// i's frame), load the group's history (consecutive pairs, so a few vector loads),
     /// evaluate geometry and law in lanes, store the history back, then hand out, pair by
@@ -270,11 +276,11 @@ impl PairPass<'_> {
             let kin = KinematicsLanes {
                 normal: n,
                 overlap,
-                delta_star: Lanes::load(&self.d_eff[g0..], count) * Lanes::splat(self.ds_per_d),
+                d_eff: Lanes::load(&self.d_eff[g0..], count),
                 relative_velocity,
             };
             let mut state = s_block.load_lanes(g0 - base, count);
-            let out = self.law.evaluate_lanes(&kin, &mut state, self.dt);
+            let out = self.law.evaluate(&kin, &mut state, self.dt);
             // History: the law's update where touching, a fresh start elsewhere.
             state.delta_max = state.delta_max.masked(touching);
             state.xi = state.xi.masked(touching);
@@ -319,13 +325,17 @@ impl PairPass<'_> {
                         tc[q] += r_t.get(l);
                     }
                     // Every slot is written, with zero where nothing touches.
-                    slot => self.slots.write(
-                        slot as usize,
-                        Reaction {
-                            force: r_f.get(l),
-                            torque: r_t.get(l),
-                        },
-                    ),
+                    // SAFETY: this pair's own slot, of a permutation (the list's build),
+                    // and read only by the gather pass after this pass has joined.
+                    slot => unsafe {
+                        self.slots.write(
+                            slot as usize,
+                            Reaction {
+                                force: r_f.get(l),
+                                torque: r_t.get(l),
+                            },
+                        )
+                    },
                 }
             };
             // Full groups with a constant trip count, which the compiler unrolls.
@@ -376,7 +386,27 @@ pub fn compute_forces(
     reactions: &mut Vec<Reaction>,
     wall_held: &mut [bool],
     cell: &Cell,
-    law: &ContactLaw,
+    law: &Law,
+    env: Environment,
+    dt: f64,
+    kick: f64,
+    next: Option<&Drift>,
+) -> f64 {
+    with_law!(law, l => forces_of(
+        particles, neighbors, records, reactions, wall_held, cell, l, env, dt, kick, next
+    ))
+}
+
+/// [`compute_forces`] for one law, compiled once per law.
+#[allow(clippy::too_many_arguments)]
+fn forces_of<L: ContactLaw>(
+    particles: &mut Particles,
+    neighbors: &mut NeighborList,
+    records: Option<&mut Vec<PairForce>>,
+    reactions: &mut Vec<Reaction>,
+    wall_held: &mut [bool],
+    cell: &Cell,
+    law: &L,
     env: Environment,
     dt: f64,
     kick: f64,
@@ -391,7 +421,6 @@ pub fn compute_forces(
     // A block owns its particles' first pairs and the reactions between its particles.
     let block = neighbors.block().max(1);
     let slots = ReactionSlots(reactions.as_mut_ptr(), reactions.len());
-    let ds_per_d = law.delta_star_per_diameter();
     let Particles {
         pos,
         vel,
@@ -437,13 +466,12 @@ pub fn compute_forces(
         let pass = PairPass {
             bodies: (pos, vel, ang_vel, radius),
             cell,
-            law,
+            law: *law,
             pairs,
             d_eff,
             first_start,
             second_slot,
             slots,
-            ds_per_d,
             dt,
         };
         jobs.into_par_iter()
@@ -504,6 +532,7 @@ pub fn wall_held(particles: &Particles) -> Vec<bool> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::contact::{Linear, Luding};
     use rand::{Rng, SeedableRng};
 
     /// A dense random packing of a 30° wedge (overlaps of every depth, pairs across the
@@ -523,7 +552,7 @@ mod tests {
             p.vel[i] = 0.1 * v(&mut rng);
             p.ang_vel[i] = 50.0 * v(&mut rng);
         }
-        let law = ContactLaw {
+        let luding = Luding {
             k1: 100.0,
             kp: 500.0,
             kc: 200.0,
@@ -533,12 +562,33 @@ mod tests {
             gamma_t: 5e-4,
             mu: 0.5,
         };
-        let mut list = NeighborList::build(&p, &cell, 1e-4, None);
-        let ds_per_d = law.delta_star_per_diameter();
+        let linear = Linear {
+            k: 300.0,
+            gamma_n: 2e-3,
+            kt: 28.0,
+            gamma_t: 5e-4,
+            mu: 0.5,
+        };
+        for law in [Law::from(luding), Law::from(linear)] {
+            kernel_matches_scalar(&p, &cell, &law, luding.delta_star_per_diameter(), &mut rng);
+        }
+    }
+
+    fn kernel_matches_scalar(
+        p: &Particles,
+        cell: &Cell,
+        law: &Law,
+        ds_per_d: f64,
+        rng: &mut rand_chacha::ChaCha8Rng,
+    ) {
+        let v = |rng: &mut rand_chacha::ChaCha8Rng| {
+            DVec3::new(rng.random(), rng.random(), rng.random()) - 0.5
+        };
+        let mut list = NeighborList::build(p, cell, 1e-4, None);
         for k in 0..list.pairs.len() {
             let s = ContactState {
                 delta_max: list.d_eff[k] * ds_per_d * rng.random_range(0.0..1.0),
-                xi: 1e-5 * v(&mut rng),
+                xi: 1e-5 * v(rng),
             };
             list.states.set(k, s);
         }
@@ -555,9 +605,9 @@ mod tests {
             &mut list,
             Some(&mut out),
             &mut reactions,
-            &mut wall_held(&p),
-            &cell,
-            &law,
+            &mut wall_held(p),
+            cell,
+            law,
             env,
             1e-5,
             0.0,
@@ -571,10 +621,10 @@ mod tests {
             let want = pair_force(
                 (p.pos[i], p.vel[i], p.ang_vel[i], p.radius[i]),
                 bodies,
-                &cell,
-                &law,
+                cell,
+                law,
                 *pair,
-                list.d_eff[k] * ds_per_d,
+                list.d_eff[k],
                 &mut state,
                 1e-5,
             );

@@ -28,6 +28,7 @@ pub mod pool;
 pub mod prepare;
 pub mod presets;
 pub mod provenance;
+pub mod real;
 pub mod recording;
 pub mod session;
 pub mod simulation;

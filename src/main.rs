@@ -232,6 +232,10 @@ enum Command {
         /// Plasticity depth φf (δmax^p = kp/(kp − k1)·φf·d_eff).
         #[arg(long = "phi-f", default_value_t = 0.05)]
         phi_f: f64,
+        /// Contact law: `luding` (Fig. 1 of the paper) or `linear` (spring-dashpot of
+        /// stiffness k1; kp, kc and φf unused).
+        #[arg(long, default_value = "luding")]
+        model: shearband::contact::Model,
         /// Radius of both particles \[m\].
         #[arg(long, default_value_t = 1.1e-3)]
         radius: f64,
@@ -470,6 +474,7 @@ fn dispatch(command: Command) -> anyhow::Result<()> {
             kp,
             kc,
             phi_f,
+            model,
             radius,
             path,
             samples,
@@ -488,15 +493,25 @@ fn dispatch(command: Command) -> anyhow::Result<()> {
                      (got k1={k1}, kp={kp}, kc={kc}, phi-f={phi_f}, radius={radius})"
                 );
             }
-            let law = shearband::contact::ContactLaw {
-                k1,
-                kp,
-                kc,
-                phi_f,
-                gamma_n: 0.0,
-                kt: 0.0,
-                gamma_t: 0.0,
-                mu: 0.0,
+            use shearband::contact::{Law, Linear, Luding, Model};
+            let law = match model {
+                Model::Luding => Law::from(Luding {
+                    k1,
+                    kp,
+                    kc,
+                    phi_f,
+                    gamma_n: 0.0,
+                    kt: 0.0,
+                    gamma_t: 0.0,
+                    mu: 0.0,
+                }),
+                Model::Linear => Law::from(Linear {
+                    k: k1,
+                    gamma_n: 0.0,
+                    kt: 0.0,
+                    gamma_t: 0.0,
+                    mu: 0.0,
+                }),
             };
             println!("delta_m,force_n");
             for (d, f) in force_overlap_curve(&law, radius, &points, samples) {
@@ -617,10 +632,7 @@ fn dispatch(command: Command) -> anyhow::Result<()> {
                 "radii: a0 = {:.3e} m, a_min = {:.3e} m, a_max = {:.3e} m",
                 d.mean_radius, d.min_radius, d.max_radius
             );
-            println!(
-                "contact law (scaled): k1 = {} N/m, kp = {} N/m, kc = {} N/m",
-                d.law.k1, d.law.kp, d.law.kc
-            );
+            println!("contact law (scaled, SI): {}", d.law.describe());
             println!(
                 "time step: dt = {:.3e} s = t_c/{}, t_c = {:.3e} s, stability limit {:.3e} s = t_c/{:.2}",
                 d.dt,

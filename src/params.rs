@@ -9,7 +9,7 @@
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
-use crate::contact::{ContactLaw, contact_duration};
+use crate::contact::{Law, Linear, Luding, Model};
 
 /// Everything one run needs, as read from a preset (SI units unless the field says).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -19,6 +19,9 @@ pub struct Params {
     pub name: String,
     /// Seed of the random insertion.
     pub seed: u64,
+    /// Which contact law (absent from a preset: Luding's, the paper's).
+    #[serde(default)]
+    pub contact: ContactSettings,
     pub material: Material,
     pub particles: ParticleSizes,
     pub cell: CellGeometry,
@@ -87,6 +90,15 @@ impl Default for RecordSettings {
             wall_layers: false,
         }
     }
+}
+
+/// The `[contact]` section: which law the `[material]` parameters feed.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ContactSettings {
+    /// `luding` (the paper's eqs. 1-2) or `linear` (spring-dashpot: k = k1; kp, kc and
+    /// φf unused).
+    pub model: Model,
 }
 
 /// Contact-law and bulk material parameters, in the paper's units (before scaling).
@@ -215,17 +227,17 @@ pub enum PresetError {
 /// The SI quantities a simulation runs with, derived from [`Params`].
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Derived {
-    pub law: ContactLaw,
+    pub law: Law,
     /// Mean radius after scaling \[m\].
     pub mean_radius: f64,
     pub min_radius: f64,
     pub max_radius: f64,
     pub density: f64,
-    /// Contact duration of the stiffest spring (kp) and lightest pair \[s\].
+    /// Contact duration of the stiffest spring (kp for Luding's law) and lightest pair \[s\].
     pub contact_duration: f64,
     /// Time step of the sheared run \[s\].
     pub dt: f64,
-    /// Largest stable time step (see [`stability_limit`]) \[s\].
+    /// Largest stable time step ([`Law::stability_limit`]) \[s\].
     pub dt_limit: f64,
     /// Opening angle \[rad\].
     pub opening_angle: f64,
@@ -233,21 +245,6 @@ pub struct Derived {
     pub omega_rad: f64,
     /// Particles needed for the filling height.
     pub particle_count: usize,
-}
-
-/// Contacts per particle assumed by the stability bound (densest sphere packing).
-pub const MAX_CONTACTS: f64 = 12.0;
-
-/// Largest stable velocity-Verlet step for any contact network of at most
-/// [`MAX_CONTACTS`] contacts per particle.
-///
-/// Gershgorin's bound on the mass-weighted stiffness matrix gives ω_max² <= 2·Z·k_eff/m_min,
-/// with k_eff = kp + 7/2·kt (a tangential spring also turns the sphere: its effective mass is
-/// 2m/7). Verlet is stable for ω_max·dt < 2. Rigorous for the undamped linear branches, all of
-/// which are no stiffer than kp; it is about t_c/6 for the paper's parameters.
-pub fn stability_limit(law: &ContactLaw, min_mass: f64) -> f64 {
-    let k_eff = law.kp.max(law.k1) + 3.5 * law.kt;
-    2.0 / (2.0 * MAX_CONTACTS * k_eff / min_mass).sqrt()
 }
 
 /// Mean of a³ for radii uniform in [a_min, a_max].
@@ -531,18 +528,27 @@ impl Params {
     }
 
     /// Contact law after particle scaling, in SI units.
-    pub fn law(&self) -> ContactLaw {
+    pub fn law(&self) -> Law {
         let m = &self.material;
         let s = self.particles.particle_scale;
-        ContactLaw {
-            k1: m.k1 * s,
-            kp: m.kp * s,
-            kc: m.kc * s,
-            phi_f: m.phi_f,
-            gamma_n: m.gamma_n * s * s,
-            kt: m.kt_over_k1 * m.k1 * s,
-            gamma_t: m.gamma_t * s * s,
-            mu: m.mu,
+        match self.contact.model {
+            Model::Luding => Law::from(Luding {
+                k1: m.k1 * s,
+                kp: m.kp * s,
+                kc: m.kc * s,
+                phi_f: m.phi_f,
+                gamma_n: m.gamma_n * s * s,
+                kt: m.kt_over_k1 * m.k1 * s,
+                gamma_t: m.gamma_t * s * s,
+                mu: m.mu,
+            }),
+            Model::Linear => Law::from(Linear {
+                k: m.k1 * s,
+                gamma_n: m.gamma_n * s * s,
+                kt: m.kt_over_k1 * m.k1 * s,
+                gamma_t: m.gamma_t * s * s,
+                mu: m.mu,
+            }),
         }
     }
 
@@ -557,7 +563,7 @@ impl Params {
         let a_min = ratio * a_max;
         let rho = self.material.density;
         let m_min = rho * 4.0 / 3.0 * std::f64::consts::PI * a_min.powi(3);
-        let t_c = contact_duration(law.kp.max(law.k1), law.gamma_n, 0.5 * m_min);
+        let t_c = law.contact_duration(0.5 * m_min);
         let dt = t_c / self.time.dt_fraction;
         let opening = self.cell.opening_angle_deg.to_radians();
         let c = &self.cell;
@@ -573,7 +579,7 @@ impl Params {
             density: rho,
             contact_duration: t_c,
             dt,
-            dt_limit: stability_limit(&law, m_min),
+            dt_limit: law.stability_limit(m_min),
             opening_angle: opening,
             omega_rad: 2.0 * std::f64::consts::PI * self.drive.omega,
             particle_count: count.max(1),

@@ -123,8 +123,7 @@ pub fn settle(
     progress: &mut dyn FnMut(&SettleProgress),
 ) -> (Simulation, SettleReport) {
     let cell = cell_of(params);
-    let mut law = derived.law;
-    law.kc = 0.0;
+    let law = derived.law.without_adhesion();
     let env = Environment {
         gravity: params.drive.gravity,
         omega: 0.0,

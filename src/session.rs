@@ -402,7 +402,7 @@ impl Session {
             "# Run segment: {label}\n\n\
              | parameter | value |\n|---|---|\n\
              | preset | {} |\n| seed | {} |\n| kc (paper units) | {} N/m |\n\
-             | kc (simulated, x{} scale) | {} N/m |\n| k1, kp | {} N/m, {} N/m |\n\
+             | contact law (simulated, x{} scale, SI) | {} |\n\
              | Omega | {} rev/s |\n| time step | {:.4e} s = t_c/{} |\n\
              | stability limit | {:.4e} s |\n| mean radius | {:.4e} m |\n\
              | mobile particles | {} |\n| segment starts at | {:.4} s |\n",
@@ -410,9 +410,7 @@ impl Session {
             p.seed,
             p.material.kc,
             p.particles.particle_scale,
-            d.law.kc,
-            d.law.k1,
-            d.law.kp,
+            d.law.describe(),
             p.drive.omega,
             d.dt,
             p.time.dt_fraction,

@@ -3,7 +3,7 @@
 use glam::DVec3;
 use rayon::prelude::*;
 
-use crate::contact::ContactLaw;
+use crate::contact::Law;
 use crate::forces::{self, Environment, PairForce, Reaction, compute_forces};
 use crate::geometry::Cell;
 use crate::integrator::{Drift, kick_drift};
@@ -16,7 +16,7 @@ use crate::pool;
 #[derive(Clone, Debug)]
 pub struct Simulation {
     pub cell: Cell,
-    pub law: ContactLaw,
+    pub law: Law,
     pub particles: Particles,
     pub neighbors: NeighborList,
     /// Force evaluation of every pair in `neighbors` (same order) at step `records_at`:
@@ -79,13 +79,13 @@ impl Simulation {
     /// initial forces.
     pub fn new(
         cell: Cell,
-        law: ContactLaw,
+        law: impl Into<Law>,
         particles: Particles,
         env: Environment,
         dt: f64,
         skin: f64,
     ) -> Self {
-        let mut sim = Self::unbuilt(cell, law, particles, env, dt, skin);
+        let mut sim = Self::unbuilt(cell, law.into(), particles, env, dt, skin);
         sim.rebuild();
         sim.evaluate_forces(0.0, 0.0, true, false);
         sim
@@ -95,7 +95,7 @@ impl Simulation {
     /// contact history and keeps the saved forces (nothing is re-evaluated).
     pub fn from_saved(
         cell: Cell,
-        law: ContactLaw,
+        law: Law,
         particles: Particles,
         env: Environment,
         dt: f64,
@@ -113,7 +113,7 @@ impl Simulation {
     /// The state without a neighbour list yet (both constructors build it next).
     fn unbuilt(
         cell: Cell,
-        law: ContactLaw,
+        law: Law,
         particles: Particles,
         env: Environment,
         dt: f64,
@@ -335,8 +335,9 @@ impl Simulation {
         {
             if out.overlap > 0.0 {
                 let (ai, aj) = (p.radius[pair.i as usize], p.radius[pair.j as usize]);
-                let ds = self.law.delta_star(2.0 * ai * aj / (ai + aj));
-                elastic += self.law.elastic_energy(out.overlap, ds, state.delta_max);
+                elastic += self
+                    .law
+                    .elastic_energy(out.overlap, 2.0 * ai * aj / (ai + aj), &state);
             }
         }
         for i in 0..p.len() {
@@ -345,9 +346,8 @@ impl Simulation {
             }
             for (slot, wall) in crate::geometry::Wall::ALL.into_iter().enumerate() {
                 if let Some((overlap, _)) = self.cell.wall_contact(wall, p.pos[i], p.radius[i]) {
-                    let ds = self.law.delta_star(2.0 * p.radius[i]);
-                    let dm = p.wall_contacts[i][slot].delta_max;
-                    elastic += self.law.elastic_energy(overlap, ds, dm);
+                    let history = &p.wall_contacts[i][slot];
+                    elastic += self.law.elastic_energy(overlap, 2.0 * p.radius[i], history);
                 }
             }
         }
@@ -471,7 +471,7 @@ impl Simulation {
         let cell = Cell::new(0.01, 0.02, 0.03, 30f64.to_radians());
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
         let p = Particles::random_in_wedge(count, cell.opening, 0.011..0.029, 0.001..top, &mut rng);
-        let law = ContactLaw {
+        let law = crate::contact::Luding {
             k1: 100.0,
             kp: 500.0,
             kc: 100.0,

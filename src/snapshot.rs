@@ -11,7 +11,7 @@ use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
-use crate::contact::{ContactLaw, ContactState};
+use crate::contact::{ContactState, Law, Luding};
 use crate::forces::Environment;
 use crate::geometry::Cell;
 use crate::measure::fields::FieldAverage;
@@ -24,9 +24,10 @@ use crate::state_check::{self, Findings};
 
 const MAGIC: &[u8; 8] = b"SHEARBND";
 /// Bumped whenever [`Snapshot`] changes shape (2: particles carry their identity; 3: a
-/// checkpoint's fields carry the filling height and its analysis settings). A version-2
-/// file without a run's part (a bed or a final state) has the current layout.
-pub const FORMAT_VERSION: u32 = 3;
+/// checkpoint's fields carry the filling height and its analysis settings; 4: the law is
+/// named, and a run's parameters say which). A file of version 2 or 3 without a run's part
+/// (a bed or a final state) still loads, its law Luding's.
+pub const FORMAT_VERSION: u32 = 4;
 const HEADER: usize = 8 + 4 + 8 + 8;
 
 /// Why a saved state could not be read.
@@ -68,7 +69,7 @@ pub enum SnapshotError {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Snapshot {
     pub cell: Cell,
-    pub law: ContactLaw,
+    pub law: Law,
     pub env: Environment,
     pub dt: f64,
     pub time: f64,
@@ -210,16 +211,22 @@ impl Snapshot {
                 .map(Snapshot::from)
                 .map_err(decode);
         }
-        let snapshot: Snapshot = postcard::from_bytes(payload).map_err(decode)?;
-        if version == 2 && snapshot.session.is_some() {
-            return Err(SnapshotError::Decode {
-                path,
-                message: "a checkpoint of format version 2 holds a run's fields in an older \
-                          layout; it cannot be resumed by this build (its bed can be rerun)"
-                    .into(),
-            });
+        if version < FORMAT_VERSION {
+            let (state, session) =
+                postcard::take_from_bytes::<v3::State>(payload).map_err(decode)?;
+            if session != [0] {
+                return Err(SnapshotError::Decode {
+                    path,
+                    message: format!(
+                        "a checkpoint of format version {version} holds a run's parameters \
+                         in an older layout; it cannot be resumed by this build (its bed \
+                         can be rerun)"
+                    ),
+                });
+            }
+            return Ok(state.into());
         }
-        Ok(snapshot)
+        postcard::from_bytes(payload).map_err(decode)
     }
 
     /// What is inconsistent in the state, if anything ([`state_check::check`]).
@@ -344,7 +351,7 @@ mod v1 {
     #[derive(Serialize, Deserialize)]
     pub struct Snapshot {
         pub cell: Cell,
-        pub law: ContactLaw,
+        pub law: Luding,
         pub env: Environment,
         pub dt: f64,
         pub time: f64,
@@ -362,7 +369,7 @@ mod v1 {
             let id = (0..p.pos.len() as u32).collect();
             Self {
                 cell: s.cell,
-                law: s.law,
+                law: s.law.into(),
                 env: s.env,
                 dt: s.dt,
                 time: s.time,
@@ -388,6 +395,43 @@ mod v1 {
     }
 }
 
+/// Formats 2 and 3 up to the run's part: the law unnamed (Luding's).
+mod v3 {
+    use super::*;
+
+    #[derive(Serialize, Deserialize)]
+    pub struct State {
+        pub cell: Cell,
+        pub law: Luding,
+        pub env: Environment,
+        pub dt: f64,
+        pub time: f64,
+        pub steps: u64,
+        pub rebuilds: u64,
+        pub skin: f64,
+        pub particles: Particles,
+        pub contacts: Vec<(Pair, ContactState)>,
+    }
+
+    impl From<State> for super::Snapshot {
+        fn from(s: State) -> Self {
+            Self {
+                cell: s.cell,
+                law: s.law.into(),
+                env: s.env,
+                dt: s.dt,
+                time: s.time,
+                steps: s.steps,
+                rebuilds: s.rebuilds,
+                skin: s.skin,
+                particles: s.particles,
+                contacts: s.contacts,
+                session: None,
+            }
+        }
+    }
+}
+
 /// 64-bit FNV-1a: a dependency-free checksum against truncation and bit rot.
 pub fn fnv1a(bytes: &[u8]) -> u64 {
     let mut h: u64 = 0xcbf29ce484222325;
@@ -401,6 +445,49 @@ pub fn fnv1a(bytes: &[u8]) -> u64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    const LUDING: Luding = Luding {
+        k1: 100.0,
+        kp: 500.0,
+        kc: 50.0,
+        phi_f: 0.05,
+        gamma_n: 2e-3,
+        kt: 28.0,
+        gamma_t: 5e-4,
+        mu: 0.5,
+    };
+
+    /// A bed saved in format 3 (the law unnamed) loads as Luding's; a checkpoint of
+    /// format 3 is refused, naming why.
+    #[test]
+    fn format_3_beds_load_and_checkpoints_are_refused() {
+        let mut sim = crate::simulation::Simulation::random_packing(40, 0.004);
+        sim.law = LUDING.into();
+        let want = Snapshot::of(&sim);
+        let old = v3::State {
+            cell: want.cell.clone(),
+            law: LUDING,
+            env: want.env,
+            dt: want.dt,
+            time: want.time,
+            steps: want.steps,
+            rebuilds: want.rebuilds,
+            skin: want.skin,
+            particles: want.particles.clone(),
+            contacts: want.contacts.clone(),
+        };
+        let mut payload = postcard::to_stdvec(&old).unwrap();
+        payload.push(0); // no run's part
+        let bed = Snapshot::decode(&framed(3, &payload), "v3.bed").unwrap();
+        assert_eq!(bed, want);
+        *payload.last_mut().unwrap() = 1; // a run's part follows
+        let err = Snapshot::decode(&framed(3, &payload), "v3.ckpt").unwrap_err();
+        assert!(
+            err.to_string()
+                .contains("format version 3 holds a run's parameters"),
+            "{err}"
+        );
+    }
 
     /// A state saved in format 1 (particles without identity) loads, its particles
     /// numbered by identity, and equals the state it was made from.
@@ -416,16 +503,7 @@ mod tests {
         }
         let want = Snapshot {
             cell: Cell::new(0.01, 0.02, 0.03, 0.5),
-            law: ContactLaw {
-                k1: 100.0,
-                kp: 500.0,
-                kc: 50.0,
-                phi_f: 0.05,
-                gamma_n: 2e-3,
-                kt: 28.0,
-                gamma_t: 5e-4,
-                mu: 0.5,
-            },
+            law: LUDING.into(),
             env: Environment {
                 gravity: 9.81,
                 omega: 0.1,
@@ -442,7 +520,7 @@ mod tests {
         };
         let old = v1::Snapshot {
             cell: want.cell.clone(),
-            law: want.law,
+            law: LUDING,
             env: want.env,
             dt: want.dt,
             time: want.time,

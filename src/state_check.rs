@@ -25,7 +25,7 @@ use crate::forces::Environment;
 use crate::geometry::Cell;
 use crate::measure::fields::{FieldAverage, Grid};
 use crate::measure::profile::SurfaceProfile;
-use crate::params::{Params, stability_limit};
+use crate::params::Params;
 use crate::particles::{Kind, Particles};
 use crate::simulation::Simulation;
 use crate::snapshot::{SessionState, Snapshot};
@@ -187,26 +187,13 @@ fn cell(c: &Cell, f: &mut Findings) -> bool {
 }
 
 fn law(s: &Snapshot, f: &mut Findings) {
-    let l = &s.law;
-    f.require(l.k1.is_finite() && l.k1 > 0.0, || {
-        format!("law.k1 = {}: must be a finite number > 0", l.k1)
-    });
-    f.require(l.kp.is_finite() && l.kp >= l.k1, || {
-        format!("law.kp = {}: must be finite and >= k1 = {}", l.kp, l.k1)
-    });
-    f.require(l.phi_f > 0.0 && l.phi_f <= 1.0, || {
-        format!("law.phi_f = {}: must be in (0, 1]", l.phi_f)
-    });
-    for (name, v) in [
-        ("kc", l.kc),
-        ("gamma_n", l.gamma_n),
-        ("kt", l.kt),
-        ("gamma_t", l.gamma_t),
-        ("mu", l.mu),
-    ] {
+    for (name, v) in s.law.parameters() {
         f.require(v.is_finite() && v >= 0.0, || {
             format!("law.{name} = {v}: must be a finite number >= 0")
         });
+    }
+    for problem in s.law.problems() {
+        f.note(|| problem);
     }
 }
 
@@ -408,7 +395,7 @@ fn bulk(s: &Snapshot, shape: &Shape, f: &mut Findings) {
                 p.len()
             )
         });
-        let ds = s.law.delta_star(2.0 * a);
+        let ds = s.law.plastic_overlap(2.0 * a);
         for (slot, w) in p.wall_contacts[k].iter().enumerate() {
             f.require(w.delta_max <= ds * (1.0 + TOLERANCE), || {
                 format!(
@@ -420,7 +407,7 @@ fn bulk(s: &Snapshot, shape: &Shape, f: &mut Findings) {
         }
     }
     let m_min = p.mass.iter().copied().fold(f64::INFINITY, f64::min);
-    let limit = stability_limit(&s.law, m_min);
+    let limit = s.law.stability_limit(m_min);
     f.require(s.dt <= limit * (1.0 + TOLERANCE), || {
         format!(
             "dt = {:.4e} s exceeds the stability limit {limit:.4e} s of its contact law and \
@@ -499,7 +486,7 @@ fn contacts(s: &Snapshot, f: &mut Findings) {
             || format!("contact {k} joins two glued particles {i} and {j}, which never interact"),
         );
         let (ai, aj) = (p.radius[i], p.radius[j]);
-        let ds = s.law.delta_star(2.0 * ai * aj / (ai + aj));
+        let ds = s.law.plastic_overlap(2.0 * ai * aj / (ai + aj));
         f.require(state.delta_max <= ds * (1.0 + TOLERANCE), || {
             format!(
                 "contact {k} has δmax = {:.4e} m beyond its cap δmax^p = {ds:.4e} m",
@@ -564,16 +551,22 @@ fn run_state(s: &Snapshot, run: &SessionState, f: &mut Findings) {
     let params = &run.params;
     fits(s, params, f);
     let d = params.derived();
-    let law = s.law;
+    let (got, want) = (s.law.model(), d.law.model());
+    f.require(got == want, || {
+        format!(
+            "law is {}: the checkpoint's parameters give {}",
+            got.name(),
+            want.name()
+        )
+    });
+    if got == want {
+        for ((name, got), (_, want)) in s.law.parameters().into_iter().zip(d.law.parameters()) {
+            f.require(close(got, want), || {
+                format!("law.{name} = {got}: the checkpoint's parameters give {want}")
+            });
+        }
+    }
     for (name, got, want) in [
-        ("law.k1", law.k1, d.law.k1),
-        ("law.kp", law.kp, d.law.kp),
-        ("law.kc", law.kc, d.law.kc),
-        ("law.phi_f", law.phi_f, d.law.phi_f),
-        ("law.gamma_n", law.gamma_n, d.law.gamma_n),
-        ("law.kt", law.kt, d.law.kt),
-        ("law.gamma_t", law.gamma_t, d.law.gamma_t),
-        ("law.mu", law.mu, d.law.mu),
         ("dt", s.dt, d.dt),
         ("env.omega", s.env.omega, d.omega_rad),
         ("env.gravity", s.env.gravity, params.drive.gravity),

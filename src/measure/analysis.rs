@@ -5,7 +5,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::contact::ContactLaw;
+use crate::contact::Law;
 use crate::measure::distributions::{Class, Distribution};
 use crate::measure::fields::{BinFields, FieldAverage, Grid};
 use crate::measure::fit::{
@@ -310,7 +310,7 @@ fn tail_fit(d: &Distribution, from: f64) -> Option<TailFit> {
 /// (`height` where they have none) \[m\].
 pub fn analyze(
     avg: &FieldAverage,
-    law: &ContactLaw,
+    law: &Law,
     radii: (f64, f64),
     split_radius: f64,
     height: f64,
@@ -396,7 +396,7 @@ pub fn analyze(
     };
 
     // Statistics inside the band, level by level, above the bottom layers.
-    let delta_star = law.delta_star(mean_radius);
+    let delta_star = law.plastic_overlap(mean_radius);
     let band_bins = |band: &BandAtHeight| -> Vec<usize> {
         let iz = (band.z / g.size) as usize;
         (iz * g.nr..(iz + 1) * g.nr)
@@ -444,8 +444,8 @@ pub fn analyze(
     let p_max = band_levels.iter().map(|l| l.pressure).fold(0.0, f64::max);
     for l in &mut band_levels {
         if p_max > 0.0 && l.mean_force > 0.0 && delta_star.is_finite() {
-            let dmax = (l.pressure / p_max).clamp(0.0, 1.0) * delta_star;
-            l.local_bond_analytic = law.pull_off_force(dmax, delta_star) / l.mean_force;
+            let load = (l.pressure / p_max).clamp(0.0, 1.0);
+            l.local_bond_analytic = law.pull_off_force(mean_radius, load) / l.mean_force;
         }
     }
 

@@ -1,7 +1,7 @@
 //! Whole-cell scalars: energies, coordination, attractive contacts, the mean force near the
 //! bottom and the global Bond number (the paper's eq. 4).
 
-use crate::contact::ContactLaw;
+use crate::contact::Law;
 use crate::simulation::Simulation;
 
 /// Scalars of one snapshot.
@@ -21,7 +21,7 @@ pub struct Stats {
 
 /// Global Bond number, eq. (4): the largest pull-off force of the law (δmax = δmax^p) for two
 /// particles of the mean radius, over the mean contact force `mean_force` \[N\].
-pub fn global_bond_number(law: &ContactLaw, mean_radius: f64, mean_force: f64) -> f64 {
+pub fn global_bond_number(law: &Law, mean_radius: f64, mean_force: f64) -> f64 {
     // d_eff = 2·a·a/(a + a) = a for two mean particles.
     law.max_pull_off_force(mean_radius) / mean_force
 }
@@ -71,7 +71,7 @@ mod tests {
     #[test]
     fn bond_number_of_table_one() {
         // kc = 100 N/m with the paper's law and ⟨f⟩ = 1.608 mN gives Bo = 2.85 (Table I).
-        let law = ContactLaw {
+        let law = crate::contact::Luding {
             k1: 100.0,
             kp: 500.0,
             kc: 100.0,
@@ -81,10 +81,14 @@ mod tests {
             gamma_t: 0.0,
             mu: 0.01,
         };
-        let bo = global_bond_number(&law, 1.1e-3, 1.608e-3);
+        let bo = global_bond_number(&law.into(), 1.1e-3, 1.608e-3);
         assert!((bo - 2.85).abs() < 0.005, "Bo = {bo}");
         for (kc, expected) in [(5.0, 0.17), (10.0, 0.33), (25.0, 0.81), (200.0, 4.86)] {
-            let bo = global_bond_number(&ContactLaw { kc, ..law }, 1.1e-3, 1.608e-3);
+            let bo = global_bond_number(
+                &Law::from(crate::contact::Luding { kc, ..law }),
+                1.1e-3,
+                1.608e-3,
+            );
             // Table I's ⟨f⟩ varies slightly with kc; two digits agree.
             assert!(
                 (bo - expected).abs() < 0.03,

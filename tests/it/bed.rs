@@ -56,10 +56,15 @@ fn bottom_carries_the_weight_of_the_bed() {
                     sim.cell
                         .wall_contact(shearband::geometry::Wall::Bottom, p.pos[i], p.radius[i])
                 {
-                    let ds = sim.law.delta_star(2.0 * p.radius[i]);
-                    let dm = p.wall_contacts[i][2].delta_max;
-                    let k2 = sim.law.k2(dm, ds);
-                    load += k2 * (overlap - (k2 - sim.law.k1) / k2 * dm);
+                    // The force of the contact's branch, without damping.
+                    let at_rest = shearband::contact::ContactKinematics {
+                        normal: glam::DVec3::Z,
+                        overlap,
+                        d_eff: 2.0 * p.radius[i],
+                        relative_velocity: glam::DVec3::ZERO,
+                    };
+                    let mut history = p.wall_contacts[i][2];
+                    load += sim.law.evaluate(&at_rest, &mut history, 0.0).normal_force;
                 }
             }
             _ if on_bottom => load -= p.force[i].z,

@@ -1,6 +1,5 @@
 //! Checkpoints: a resumed run continues bit for bit; damaged files are refused clearly.
 
-
 use crate::common::scene;
 
 use shearband::prepare::prepare_bed;

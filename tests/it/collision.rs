@@ -1,7 +1,8 @@
-//! Two-particle head-on collisions against the closed forms of a linear spring-dashpot.
+//! Two-particle head-on collisions against the closed forms of a linear spring-dashpot,
+//! through the whole step (neighbour list, pair pass, integrator).
 
 use glam::DVec3;
-use shearband::contact::{ContactLaw, contact_duration, restitution};
+use shearband::contact::{Law, Linear, Luding, contact_duration, restitution};
 use shearband::forces::Environment;
 use shearband::geometry::Cell;
 use shearband::particles::Particles;
@@ -10,8 +11,15 @@ use shearband::simulation::Simulation;
 const A: f64 = 1.1e-3;
 const RHO: f64 = 2000.0;
 
-/// Two equal particles far from every wall, approaching head-on along x at ±v/2.
-fn collide(law: ContactLaw, dt_fraction: f64) -> (f64, f64, f64) {
+/// Two equal particles far from every wall, approaching head-on along x at ±v/2: the
+/// restitution, the kinetic energy after over before, and the closed form's restitution;
+/// and the simulation, run through the collision.
+fn collide(law: Linear, dt_fraction: f64) -> (f64, f64, f64, Simulation) {
+    collide_with(law.into(), law, dt_fraction)
+}
+
+/// [`collide`] with `law`, timed and judged by the linear law `linear`.
+fn collide_with(law: Law, linear: Linear, dt_fraction: f64) -> (f64, f64, f64, Simulation) {
     let cell = Cell::new(0.01, 0.05, 0.1, std::f64::consts::TAU);
     let mut p = Particles::default();
     let gap = 0.2 * A;
@@ -22,7 +30,7 @@ fn collide(law: ContactLaw, dt_fraction: f64) -> (f64, f64, f64) {
     p.vel[0] = DVec3::X * (0.5 * v);
     p.vel[1] = -DVec3::X * (0.5 * v);
     let m_red = 0.5 * p.mass[0];
-    let t_c = contact_duration(law.k1, law.gamma_n, m_red);
+    let t_c = contact_duration(linear.k, linear.gamma_n, m_red);
     let env = Environment {
         gravity: 0.0,
         omega: 0.0,
@@ -37,16 +45,14 @@ fn collide(law: ContactLaw, dt_fraction: f64) -> (f64, f64, f64) {
     (
         v_after / v,
         ke1 / ke0,
-        restitution(law.k1, law.gamma_n, m_red),
+        restitution(linear.k, linear.gamma_n, m_red),
+        sim,
     )
 }
 
-fn linear(gamma_n: f64) -> ContactLaw {
-    ContactLaw {
-        k1: 500.0,
-        kp: 500.0,
-        kc: 0.0,
-        phi_f: 0.05,
+fn linear(gamma_n: f64) -> Linear {
+    Linear {
+        k: 500.0,
         gamma_n,
         kt: 0.0,
         gamma_t: 0.0,
@@ -54,11 +60,36 @@ fn linear(gamma_n: f64) -> ContactLaw {
     }
 }
 
+/// Luding's law without plasticity (kp = k1) or adhesion is the linear law, bit for bit.
+#[test]
+fn luding_without_plasticity_is_the_linear_law() {
+    let lin = Linear {
+        kt: 2.0 / 7.0 * 500.0,
+        gamma_t: 5e-4,
+        mu: 0.3,
+        ..linear(0.02)
+    };
+    let luding = Luding {
+        k1: lin.k,
+        kp: lin.k,
+        kc: 0.0,
+        phi_f: 0.05,
+        gamma_n: lin.gamma_n,
+        kt: lin.kt,
+        gamma_t: lin.gamma_t,
+        mu: lin.mu,
+    };
+    let (_, _, _, a) = collide(lin, 200.0);
+    let (_, _, _, b) = collide_with(luding.into(), lin, 200.0);
+    assert_eq!(a.particles.pos, b.particles.pos);
+    assert_eq!(a.particles.vel, b.particles.vel);
+}
+
 #[test]
 fn restitution_matches_linear_spring_dashpot() {
     // e = exp(-η t_c); velocity Verlet's error in e is O(dt/t_c), < 1e-3 at t_c/2000.
     for gamma_n in [0.002, 0.02] {
-        let (e, _, expected) = collide(linear(gamma_n), 2000.0);
+        let (e, _, expected, _) = collide(linear(gamma_n), 2000.0);
         assert!(
             (e - expected).abs() < 1e-3,
             "gamma_n {gamma_n}: e = {e}, closed form {expected}"
@@ -69,7 +100,7 @@ fn restitution_matches_linear_spring_dashpot() {
 
 #[test]
 fn undamped_frictionless_collision_conserves_energy() {
-    let (e, ke_ratio, _) = collide(linear(0.0), 2000.0);
+    let (e, ke_ratio, _, _) = collide(linear(0.0), 2000.0);
     assert!(
         (ke_ratio - 1.0).abs() < 1e-6,
         "KE after / before = {ke_ratio}"
@@ -80,7 +111,7 @@ fn undamped_frictionless_collision_conserves_energy() {
 #[test]
 fn momentum_is_conserved_with_plasticity_and_cohesion() {
     // Newton's third law holds pair by pair, whatever the branch of the law.
-    let law = ContactLaw {
+    let law = Luding {
         k1: 100.0,
         kp: 500.0,
         kc: 100.0,

@@ -8,7 +8,6 @@
 //! and the state checks. `SHEARBAND_FUZZ_CASES` sets the number of cases (2 000 by
 //! default; docs/architecture.md gives the long run).
 
-
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 use std::path::Path;

@@ -39,7 +39,8 @@ fn check(seeds: &[Seed], angle_deg: f64, skin: f64) {
     let list = NeighborList::build(&p, &cell, skin, None);
     let expected = brute_force_pairs(&p, &cell, skin);
     assert_eq!(
-        list.pairs, expected,
+        list.pairs,
+        expected,
         "{} particles, {angle_deg}°, skin {skin}",
         seeds.len()
     );
@@ -70,7 +71,13 @@ fn cell_list_equals_brute_force() {
 #[test]
 fn pair_across_the_half_ring_plane() {
     let seeds = [
-        (0.0909074415275336, 0.9628058410647199, 0.4096837987234279, 0.22360824966487428, 2),
+        (
+            0.0909074415275336,
+            0.9628058410647199,
+            0.4096837987234279,
+            0.22360824966487428,
+            2,
+        ),
         (0.0, 0.0, 0.46451857917834455, 0.8447774929008266, 0),
     ];
     check(&seeds, 180.0, 0.0008687913201502941);

@@ -3,7 +3,6 @@
 //! resumed run never writes over the recording it continues, and the main job, under its
 //! default names, can be run again.
 
-
 use std::path::Path;
 use std::process::{Command, Output};
 

@@ -2,7 +2,7 @@
 //! in a 30° wedge feels exactly what it feels in the whole ring, where nothing wraps.
 
 use glam::DVec3;
-use shearband::contact::ContactLaw;
+use shearband::contact::Luding;
 use shearband::forces::Environment;
 use shearband::geometry::{Cell, ZRotation};
 use shearband::particles::Particles;
@@ -10,8 +10,8 @@ use shearband::simulation::Simulation;
 
 const A: f64 = 1.1e-3;
 
-fn law() -> ContactLaw {
-    ContactLaw {
+fn law() -> Luding {
+    Luding {
         k1: 100.0,
         kp: 500.0,
         kc: 50.0,

@@ -1,6 +1,5 @@
 //! End-to-end recordings of real (tiny) runs, read back with Rerun's own decoder.
 
-
 use std::io::Write;
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};

@@ -2,7 +2,6 @@
 //! the time step at its limit, fast and slow rotation, wide and no polydispersity, no
 //! plasticity; and a run that does blow up is stopped with a clear diagnosis.
 
-
 use crate::common::scene;
 use shearband::params::Params;
 use shearband::prepare::prepare_bed;
