@@ -62,8 +62,15 @@ pub struct Report {
 
 /// Writes `sweep-<setting>.md`, `.csv`, `.png` (Fig. 6) and `-alpha_f0.png` (Fig. 16) into
 /// `dir` for each setting with a finished task; where the plan varies Ω, one pair of plots
-/// per Ω (`sweep-<setting>-omega<Ω>.png`), since the figures compare kc at one Ω.
-pub fn write(plan: &Plan, collected: &Collected, dir: &Path) -> anyhow::Result<Report> {
+/// per Ω (`sweep-<setting>-omega<Ω>.png`), since the figures compare kc at one Ω. With
+/// `table_one`, also the validation report of every setting into that file
+/// ([`crate::table_one`]), its figures linked from there.
+pub fn write(
+    plan: &Plan,
+    collected: &Collected,
+    dir: &Path,
+    table_one: Option<&Path>,
+) -> anyhow::Result<Report> {
     let several_omega = plan.runs.iter().any(|e| e.omega != plan.runs[0].omega);
     // Each setting's runs with their kc and Ω (None where the plan has one Ω).
     type Runs = Vec<(f64, Option<f64>, Measured)>;
@@ -82,9 +89,11 @@ pub fn write(plan: &Plan, collected: &Collected, dir: &Path) -> anyhow::Result<R
         tables: Vec::new(),
     };
     let missing = collected.missing();
+    let mut validation = crate::table_one::preamble(&plan.command);
     for (setting, runs) in settings {
         let groups = sweep::group_runs(runs);
         let stem = format!("sweep-{}", setting.slug());
+        let mut figures = Vec::new();
         let mut table = sweep::markdown(&groups, &plan.command);
         if !missing.is_empty() {
             table += &format!(
@@ -124,9 +133,48 @@ pub fn write(plan: &Plan, collected: &Collected, dir: &Path) -> anyhow::Result<R
             crate::figures::write_sweep_plot(&png, &title, &sweep::plot_points(&at))?;
             let alpha = dir.join(format!("{name}-alpha_f0.png"));
             crate::figures::write_alpha_f0_plot(&alpha, &title, &sweep::alpha_f0_series(&at))?;
+            if let Some(file) = table_one {
+                figures.extend([relative_to(file, &png), relative_to(file, &alpha)]);
+            }
             report.files.extend([png, alpha]);
         }
+        validation += &crate::table_one::markdown(&setting.slug(), &groups, &figures);
         report.tables.push(table);
     }
+    if let Some(file) = table_one {
+        if !missing.is_empty() {
+            validation += "\n## Not in the report\n\n";
+            for m in &missing {
+                validation += &format!("- {m}\n");
+            }
+        }
+        if let Some(parent) = file.parent().filter(|p| !p.as_os_str().is_empty()) {
+            std::fs::create_dir_all(parent)?;
+        }
+        crate::output::write_atomic(file, validation)?;
+        report.files.push(file.to_path_buf());
+    }
     Ok(report)
+}
+
+/// `target` as a link from the Markdown file `file`: relative to its folder where both
+/// lie under one folder, else absolute.
+fn relative_to(file: &Path, target: &Path) -> String {
+    let abs = |p: &Path| std::path::absolute(p).unwrap_or_else(|_| p.to_path_buf());
+    let base = abs(file.parent().unwrap_or(Path::new(".")));
+    let target = abs(target);
+    let common = base
+        .components()
+        .zip(target.components())
+        .take_while(|(a, b)| a == b)
+        .count();
+    if common == 0 {
+        return target.display().to_string();
+    }
+    let mut rel = PathBuf::new();
+    for _ in base.components().skip(common) {
+        rel.push("..");
+    }
+    rel.extend(target.components().skip(common));
+    rel.display().to_string()
 }

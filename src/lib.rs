@@ -36,5 +36,6 @@ pub mod slurm;
 pub mod snapshot;
 pub mod state_check;
 pub mod sweep;
+pub mod table_one;
 pub mod task;
 pub mod trade;

@@ -339,6 +339,11 @@ enum Command {
         /// Folder of the table, CSV and plots (default: the first plan's folder).
         #[arg(long)]
         report: Option<PathBuf>,
+        /// Also write the validation report (every column of Table I beside this tool's
+        /// value, Fig. 6 in diameters, Figs. 11-13 and 16 per pressure level, a verdict per
+        /// observable) to this Markdown file, e.g. docs/table1.md.
+        #[arg(long)]
+        table1: Option<PathBuf>,
     },
     /// Validate a preset and print what it derives.
     Check {
@@ -608,7 +613,11 @@ fn dispatch(command: Command) -> anyhow::Result<()> {
             jobs,
         } => sweep(&study, &out, report, reuse, jobs),
         Command::Plan { study, out, array } => plan(&study, &out, &array).map(|_| ()),
-        Command::Collect { dirs, report } => collect(&dirs, report.as_deref()),
+        Command::Collect {
+            dirs,
+            report,
+            table1,
+        } => collect(&dirs, report.as_deref(), table1.as_deref()),
         Command::Trade(args) => trade(args),
         Command::Presets => {
             for (name, _) in shearband::presets::BUILT_IN {
@@ -1218,11 +1227,16 @@ fn sweep(
         &plan,
         shearband::collect::read(&plan),
         report.as_deref().unwrap_or(out),
+        None,
     )
 }
 
 /// `shearband collect DIR`.
-fn collect(dirs: &[PathBuf], report: Option<&std::path::Path>) -> anyhow::Result<()> {
+fn collect(
+    dirs: &[PathBuf],
+    report: Option<&std::path::Path>,
+    table1: Option<&std::path::Path>,
+) -> anyhow::Result<()> {
     let mut lead = shearband::plan::Plan::load(&dirs[0])?;
     let mut collected = shearband::collect::read(&lead);
     // Further plans of the same setting join the first one's table.
@@ -1235,7 +1249,7 @@ fn collect(dirs: &[PathBuf], report: Option<&std::path::Path>) -> anyhow::Result
         lead.command = format!("{}; {}", lead.command, other.command);
         lead.runs.extend(other.runs);
     }
-    collect_plan(&lead, collected, report.unwrap_or(&dirs[0]))
+    collect_plan(&lead, collected, report.unwrap_or(&dirs[0]), table1)
 }
 
 /// The report of a plan's finished tasks into `report`; the others listed; an error (exit
@@ -1244,6 +1258,7 @@ fn collect_plan(
     plan: &shearband::plan::Plan,
     c: shearband::collect::Collected,
     report: &std::path::Path,
+    table1: Option<&std::path::Path>,
 ) -> anyhow::Result<()> {
     for (e, m) in &c.finished {
         eprintln!("{}", shearband::sweep::run_line(e.kc, m));
@@ -1251,7 +1266,7 @@ fn collect_plan(
     if c.finished.is_empty() {
         eprintln!("no task of {} has finished yet", plan.dir.display());
     } else {
-        let r = shearband::collect::write(plan, &c, report)?;
+        let r = shearband::collect::write(plan, &c, report, table1)?;
         for t in &r.tables {
             println!("{t}");
         }

@@ -21,7 +21,10 @@ pub struct Group {
 /// Mean ± spread of one observable over a group's runs: the standard deviation over the
 /// seeds where there are several, else the single run's own fit error (None if no run has
 /// the value).
-fn over_seeds(runs: &[Measured], pick: impl Fn(&Results) -> Option<Estimate>) -> Option<Estimate> {
+pub(crate) fn over_seeds(
+    runs: &[Measured],
+    pick: impl Fn(&Results) -> Option<Estimate>,
+) -> Option<Estimate> {
     let values: Vec<Estimate> = runs.iter().filter_map(|m| pick(&m.results)).collect();
     match values.as_slice() {
         [] => None,

@@ -241,6 +241,9 @@ pub fn errors(run: &Results, reference: &Results) -> [Option<f64>; 6] {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PaperRow {
     pub bond_number: f64,
+    /// A1 and A2 of eq. (5).
+    pub a1: Option<f64>,
+    pub a2: Option<f64>,
     /// Filling height H \[m\].
     pub height: Option<f64>,
     pub beta: Option<f64>,
@@ -251,19 +254,22 @@ pub struct PaperRow {
 
 /// The paper's Table I row for a kc (N/m); kc = 200 (Bo = 4.86) has only Bo.
 pub fn table_one(kc: f64) -> Option<PaperRow> {
-    const ROWS: [(f64, f64, f64, f64, f64, f64); 8] = [
-        (0.0, 0.0, 0.0365, 2.52, 0.0117, 0.507),
-        (5.0, 0.17, 0.0365, 2.52, 0.0118, 0.523),
-        (10.0, 0.33, 0.0365, 2.512, 0.0118, 0.555),
-        (25.0, 0.81, 0.0361, 2.494, 0.0119, 0.583),
-        (33.0, 1.05, 0.0359, 2.510, 0.0120, 0.582),
-        (50.0, 1.50, 0.0364, 2.453, 0.0126, 0.613),
-        (75.0, 2.22, 0.0368, 2.367, 0.0138, 0.667),
-        (100.0, 2.85, 0.0369, 2.259, 0.0160, 0.713),
+    // kc, Bo, A1, A2, H, β, W_top, γ
+    const ROWS: [[f64; 8]; 8] = [
+        [0.0, 0.0, 0.50, 0.500, 0.0365, 2.52, 0.0117, 0.507],
+        [5.0, 0.17, 0.50, 0.499, 0.0365, 2.52, 0.0118, 0.523],
+        [10.0, 0.33, 0.49, 0.500, 0.0365, 2.512, 0.0118, 0.555],
+        [25.0, 0.81, 0.49, 0.500, 0.0361, 2.494, 0.0119, 0.583],
+        [33.0, 1.05, 0.49, 0.501, 0.0359, 2.510, 0.0120, 0.582],
+        [50.0, 1.50, 0.49, 0.501, 0.0364, 2.453, 0.0126, 0.613],
+        [75.0, 2.22, 0.49, 0.501, 0.0368, 2.367, 0.0138, 0.667],
+        [100.0, 2.85, 0.49, 0.502, 0.0369, 2.259, 0.0160, 0.713],
     ];
     if (kc - 200.0).abs() < 1e-9 {
         return Some(PaperRow {
             bond_number: 4.86,
+            a1: None,
+            a2: None,
             height: None,
             beta: None,
             w_top: None,
@@ -271,13 +277,15 @@ pub fn table_one(kc: f64) -> Option<PaperRow> {
         });
     }
     ROWS.iter()
-        .find(|r| (r.0 - kc).abs() < 1e-9)
+        .find(|r| (r[0] - kc).abs() < 1e-9)
         .map(|r| PaperRow {
-            bond_number: r.1,
-            height: Some(r.2),
-            beta: Some(r.3),
-            w_top: Some(r.4),
-            gamma: Some(r.5),
+            bond_number: r[1],
+            a1: Some(r[2]),
+            a2: Some(r[3]),
+            height: Some(r[4]),
+            beta: Some(r[5]),
+            w_top: Some(r[6]),
+            gamma: Some(r[7]),
         })
 }
 

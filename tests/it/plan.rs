@@ -363,7 +363,17 @@ fn collect_tabulates_finished_tasks_lists_the_others_and_fails_on_failed_ones() 
         "{why}"
     );
 
-    let out = shearband(&dir, &["collect", "study", "--report", "report"]);
+    let out = shearband(
+        &dir,
+        &[
+            "collect",
+            "study",
+            "--report",
+            "report",
+            "--table1",
+            "validation/table1.md",
+        ],
+    );
     assert_eq!(out.status.code(), Some(1), "{}", stderr(&out));
     let log = stderr(&out);
     assert!(
@@ -377,6 +387,39 @@ fn collect_tabulates_finished_tasks_lists_the_others_and_fails_on_failed_ones() 
     assert!(table.contains("| 0 | 1 | 0.00 |"), "{table}");
     assert!(table.contains("| 100 | 1 | 2.85 |"), "{table}");
     assert!(table.contains("Not in the table (2 of 4 tasks)"), "{table}");
+    // The validation report: Table I's columns beside ours, the figures linked from its
+    // own folder, a section per kc, the goals judged, the missing tasks listed.
+    let report = std::fs::read_to_string(dir.join("validation/table1.md")).unwrap();
+    let bo_100: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(dir.join("study/runs/1-kc100-seed1/results.json")).unwrap(),
+    )
+    .unwrap();
+    let bo_100 = bo_100["bond_number"].as_f64().unwrap();
+    let row = format!("| 100 | 1 | 2.85 | {bo_100:.2} | 36.9 |");
+    assert!(report.contains(&row), "{row} in {report}");
+    assert!(
+        report.contains("| 0.49 |") && report.contains("| 0.502 |"),
+        "{report}"
+    );
+    for heading in [
+        "### Table I",
+        "### The band at the top (Fig. 6)",
+        "#### kc = 0 N/m",
+        "#### kc = 100 N/m",
+        "### Against the goals",
+        "## Not in the report",
+    ] {
+        assert!(report.contains(heading), "{heading} in {report}");
+    }
+    assert!(
+        report.contains("](../report/sweep-tiny.png)"),
+        "figures linked relative to the report: {report}"
+    );
+    let goal = format!(
+        "kc = 100: Bo {bo_100:.3} against 2.85, {:+.1} %",
+        100.0 * (bo_100 / 2.85 - 1.0)
+    );
+    assert!(report.contains(&goal), "{goal} in {report}");
     let csv = std::fs::read_to_string(dir.join("report/sweep-tiny.csv")).unwrap();
     let rows: Vec<Vec<&str>> = csv.lines().map(|l| l.split(',').collect()).collect();
     assert_eq!(rows.len(), 3, "{csv}");

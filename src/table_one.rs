@@ -1,0 +1,312 @@
+//! The validation report of a kc sweep at the paper's conditions (`shearband collect
+//! --table1 FILE`): every column of Table I beside this tool's value, the band at the top
+//! in mean diameters (Fig. 6), the statistics per pressure level (Figs. 11-13 and 16), and
+//! a verdict per observable against the goals the report is judged by.
+//!
+//! Values are mean ± standard deviation over the seeds of a kc; a single seed gives its fit
+//! error (A1 and A2: the spread over the heights of the fit range).
+
+use crate::measure::analysis::{Estimate, PressureLevel, Results};
+use crate::sweep::{Group, over_seeds};
+use crate::trade::table_one;
+
+/// "x ± e" with `digits` decimals after scaling, "–" where missing.
+fn pm(v: Option<Estimate>, scale: f64, digits: usize) -> String {
+    v.map_or("–".into(), |(x, e)| {
+        if e == 0.0 {
+            format!("{:.*}", digits, x * scale)
+        } else {
+            format!("{:.*} ± {:.*}", digits, x * scale, digits, e * scale)
+        }
+    })
+}
+
+fn opt(v: Option<f64>, scale: f64, digits: usize) -> String {
+    v.map_or("–".into(), |v| format!("{:.*}", digits, v * scale))
+}
+
+/// Mean and standard deviation of eq. (5)'s A1 or A2 over the heights inside the run's
+/// fit range.
+fn amplitude(
+    r: &Results,
+    pick: fn(&crate::measure::analysis::BandAtHeight) -> f64,
+) -> Option<Estimate> {
+    let (lo, hi) = r.fit_range;
+    let values: Vec<f64> = r
+        .bands
+        .iter()
+        .filter(|b| {
+            let x = b.z / r.fill_height;
+            x >= lo - 1e-9 && x <= hi + 1e-9
+        })
+        .map(pick)
+        .collect();
+    let n = values.len() as f64;
+    if values.is_empty() {
+        return None;
+    }
+    let mean = values.iter().sum::<f64>() / n;
+    let var = values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1.0).max(1.0);
+    Some((mean, var.sqrt()))
+}
+
+/// The heights of the band statistics that any run of the group has, in order.
+fn heights(g: &Group) -> Vec<f64> {
+    let mut z: Vec<f64> = g
+        .runs
+        .iter()
+        .flat_map(|m| m.results.band_levels.iter().map(|l| l.z))
+        .collect();
+    z.sort_by(f64::total_cmp);
+    z.dedup_by(|a, b| (*a - *b).abs() < 1e-9);
+    z
+}
+
+/// One observable of the level at height `z`, over the group's seeds.
+fn at_level(
+    g: &Group,
+    z: f64,
+    pick: impl Fn(&PressureLevel) -> Option<Estimate>,
+) -> Option<Estimate> {
+    over_seeds(&g.runs, |r| {
+        r.band_levels
+            .iter()
+            .find(|l| (l.z - z).abs() < 1e-9)
+            .and_then(&pick)
+    })
+}
+
+fn scalar(v: f64) -> Option<Estimate> {
+    Some((v, 0.0))
+}
+
+/// The report's text before the settings: what the values are.
+pub fn preamble(command: &str) -> String {
+    format!(
+        "# Table I at the paper's conditions\n\n\
+         Made by `{command}`. Mean ± standard deviation over the seeds (one seed: ± the fit \
+         error; A1 and A2: ± the spread over the heights of the fit range). β consistent is \
+         eq. (6) in the form consistent with Fenistein's law, the form Table I used \
+         (docs/validation.md); β printed is eq. (6) as printed. W_top is Table I's way: eq. \
+         (7)'s W_top where the fit range reaches the top, else the saturated width at and \
+         above the range's end.\n"
+    )
+}
+
+/// One setting's part of the report as Markdown; `figures` (paths relative to the report)
+/// are shown under it.
+pub fn markdown(setting: &str, groups: &[Group], figures: &[String]) -> String {
+    let mut s = format!(
+        "\n## Setting `{setting}`\n\n\
+         ### Table I\n\n\
+         | kc [N/m] | seeds | Bo (Table I) | Bo | H [mm] (Table I) | H [mm] | A1 (Table I) | A1 | \
+         A2 (Table I) | A2 | β (Table I) | β consistent | β printed | z/H range | \
+         W_top (Table I) [mm] | W_top [mm] | γ (Table I) | γ |\n\
+         |---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n"
+    );
+    for g in groups {
+        let paper = table_one(g.kc);
+        let runs = &g.runs;
+        let range = runs.first().map_or("–".into(), |m| {
+            format!("{}–{}", m.results.fit_range.0, m.results.fit_range.1)
+        });
+        s += &format!(
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {range} | {} | {} | {} | {} |\n",
+            g.kc,
+            runs.len(),
+            opt(paper.map(|p| p.bond_number), 1.0, 2),
+            pm(over_seeds(runs, |r| scalar(r.bond_number)), 1.0, 2),
+            opt(paper.and_then(|p| p.height), 1e3, 1),
+            pm(over_seeds(runs, |r| scalar(r.fill_height)), 1e3, 2),
+            opt(paper.and_then(|p| p.a1), 1.0, 2),
+            pm(over_seeds(runs, |r| amplitude(r, |b| b.a1)), 1.0, 3),
+            opt(paper.and_then(|p| p.a2), 1.0, 3),
+            pm(over_seeds(runs, |r| amplitude(r, |b| b.a2)), 1.0, 3),
+            opt(paper.and_then(|p| p.beta), 1.0, 3),
+            pm(over_seeds(runs, |r| r.beta_consistent), 1.0, 2),
+            pm(over_seeds(runs, |r| r.beta_printed), 1.0, 2),
+            opt(paper.and_then(|p| p.w_top), 1e3, 1),
+            pm(over_seeds(runs, |r| r.width_top_table_one), 1e3, 2),
+            opt(paper.and_then(|p| p.gamma), 1.0, 3),
+            pm(over_seeds(runs, |r| r.ries_gamma), 1.0, 2),
+        );
+    }
+    s += "\n### The band at the top (Fig. 6)\n\n\
+          In mean diameters ⟨d⟩ of the run.\n\n\
+          | kc [N/m] | Bo | (Rs − Rc)/⟨d⟩ at the top | W/⟨d⟩ at the top |\n|---|---|---|---|\n";
+    for g in groups {
+        let per_d = |v: Option<Estimate>, r: &Results| {
+            v.map(|(x, e)| (x / r.mean_diameter, e / r.mean_diameter))
+        };
+        s += &format!(
+            "| {} | {} | {} | {} |\n",
+            g.kc,
+            pm(over_seeds(&g.runs, |r| scalar(r.bond_number)), 1.0, 2),
+            pm(
+                over_seeds(&g.runs, |r| per_d(
+                    r.rs_minus_rc_top
+                        .map(|v| (v, r.top.map_or(0.0, |t| t.rc_error))),
+                    r
+                )),
+                1.0,
+                2
+            ),
+            pm(
+                over_seeds(&g.runs, |r| per_d(
+                    r.top.map(|t| (t.width, t.width_error)),
+                    r
+                )),
+                1.0,
+                2
+            ),
+        );
+    }
+    s += "\n### Per pressure level (Figs. 11-13 and 16)\n\n\
+          The band's bins of each height above the bottom layers: pressure p, the mean \
+          normal force ⟨f⟩, the means of the positive and negative forces and their \
+          fractions (Figs. 11-12), the mean overlap over δmax^p (Fig. 13), and the eq. (9) \
+          tail fit α, f0 (Fig. 16).\n";
+    for g in groups {
+        let bo = over_seeds(&g.runs, |r| scalar(r.bond_number));
+        s += &format!(
+            "\n#### kc = {} N/m (Bo = {})\n\n\
+             | z [mm] | p [Pa] | ⟨f⟩ [mN] | ⟨f_pos⟩ [mN] | ⟨f_neg⟩ [mN] | positive fraction | \
+             negative fraction | ⟨δ⟩/δmax^p | α | f0 |\n|---|---|---|---|---|---|---|---|---|---|\n",
+            g.kc,
+            pm(bo, 1.0, 2)
+        );
+        for z in heights(g) {
+            let col = |pick: fn(&PressureLevel) -> Option<Estimate>, scale, digits| {
+                pm(at_level(g, z, pick), scale, digits)
+            };
+            s += &format!(
+                "| {:.1} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n",
+                z * 1e3,
+                col(|l| scalar(l.pressure), 1.0, 0),
+                col(|l| scalar(l.mean_force), 1e3, 3),
+                col(|l| scalar(l.mean_positive_force), 1e3, 3),
+                col(|l| scalar(l.mean_negative_force), 1e3, 3),
+                col(|l| scalar(l.positive_fraction), 1.0, 3),
+                col(|l| scalar(l.negative_fraction), 1.0, 3),
+                col(|l| scalar(l.mean_overlap_over_delta_star), 1.0, 3),
+                col(|l| l.alpha, 1.0, 2),
+                col(|l| l.f0, 1.0, 2),
+            );
+        }
+    }
+    s += "\n### Against the goals\n\n";
+    for line in verdicts(groups) {
+        s += &format!("- {line}\n");
+    }
+    if !figures.is_empty() {
+        s += "\n### Figures\n\n";
+        for f in figures {
+            s += &format!("![{f}]({f})\n\n");
+        }
+    }
+    s
+}
+
+/// One line per kc and goal: the measured distance from Table I and whether it meets the
+/// goal (Bo within 5 %, H within 2 %, β consistent within 0.15 for Bo ≤ 2.85, W_top within
+/// 10 % for Bo < 1 and 20 % above, α and f0 within the paper's 1.6 ± 0.1 and 1.4 ± 0.1 at
+/// some level for Bo < 1).
+pub fn verdicts(groups: &[Group]) -> Vec<String> {
+    let mut out = Vec::new();
+    let judge = |ok: bool| {
+        if ok {
+            "meets the goal"
+        } else {
+            "misses the goal"
+        }
+    };
+    for g in groups {
+        let Some(paper) = table_one(g.kc) else {
+            continue;
+        };
+        let runs = &g.runs;
+        let kc = g.kc;
+        if let Some((bo, _)) = over_seeds(runs, |r| scalar(r.bond_number))
+            && paper.bond_number > 0.0
+        {
+            let rel = bo / paper.bond_number - 1.0;
+            out.push(format!(
+                "kc = {kc}: Bo {bo:.3} against {:.2}, {:+.1} % ({} of 5 %)",
+                paper.bond_number,
+                100.0 * rel,
+                judge(rel.abs() <= 0.05)
+            ));
+        }
+        if let (Some((h, _)), Some(ph)) =
+            (over_seeds(runs, |r| scalar(r.fill_height)), paper.height)
+        {
+            let rel = h / ph - 1.0;
+            out.push(format!(
+                "kc = {kc}: H {:.2} mm against {:.1} mm, {:+.1} % ({} of 2 %)",
+                h * 1e3,
+                ph * 1e3,
+                100.0 * rel,
+                judge(rel.abs() <= 0.02)
+            ));
+        }
+        if let (Some((b, e)), Some(pb)) = (over_seeds(runs, |r| r.beta_consistent), paper.beta)
+            && paper.bond_number <= 2.85
+        {
+            out.push(format!(
+                "kc = {kc}: β consistent {b:.2} ± {e:.2} against {pb:.3}, {:+.2} ({} of 0.15)",
+                b - pb,
+                judge((b - pb).abs() <= 0.15)
+            ));
+        }
+        if let (Some((w, _)), Some(pw)) = (over_seeds(runs, |r| r.width_top_table_one), paper.w_top)
+        {
+            let rel = w / pw - 1.0;
+            let goal = if paper.bond_number < 1.0 { 0.10 } else { 0.20 };
+            out.push(format!(
+                "kc = {kc}: W_top {:.2} mm against {:.1} mm, {:+.0} % ({} of {:.0} %)",
+                w * 1e3,
+                pw * 1e3,
+                100.0 * rel,
+                judge(rel.abs() <= goal),
+                100.0 * goal
+            ));
+        }
+        if paper.bond_number < 1.0 {
+            let levels: Vec<(f64, Option<Estimate>, Option<Estimate>)> = heights(g)
+                .into_iter()
+                .map(|z| (z, at_level(g, z, |l| l.alpha), at_level(g, z, |l| l.f0)))
+                .collect();
+            let within = |v: Option<Estimate>, target: f64| {
+                v.is_some_and(|(x, e)| (x - target).abs() <= 0.1 + e)
+            };
+            let hit = levels
+                .iter()
+                .find(|(_, a, f)| within(*a, 1.6) && within(*f, 1.4));
+            let closest = levels
+                .iter()
+                .filter_map(|(z, a, f)| Some((*z, (*a)?, (*f)?)))
+                .min_by(|x, y| {
+                    let d = |(_, a, f): &(f64, Estimate, Estimate)| {
+                        (a.0 - 1.6).abs() + (f.0 - 1.4).abs()
+                    };
+                    d(x).total_cmp(&d(y))
+                });
+            out.push(match (hit, closest) {
+                (Some((z, a, f)), _) => format!(
+                    "kc = {kc}: α, f0 = {}, {} at z = {:.1} mm, within 1.6 ± 0.1 and 1.4 ± 0.1 (meets the goal)",
+                    pm(*a, 1.0, 2),
+                    pm(*f, 1.0, 2),
+                    z * 1e3
+                ),
+                (None, Some((z, a, f))) => format!(
+                    "kc = {kc}: α, f0 closest to the paper's at z = {:.1} mm: {}, {} (misses the goal of 1.6 ± 0.1 and 1.4 ± 0.1)",
+                    z * 1e3,
+                    pm(Some(a), 1.0, 2),
+                    pm(Some(f), 1.0, 2)
+                ),
+                (None, None) => format!("kc = {kc}: no level has an α and f0 fit"),
+            });
+        }
+    }
+    out
+}
