@@ -11,6 +11,7 @@ pub mod bench;
 pub mod cell_list;
 pub mod collect;
 pub mod contact;
+pub mod export;
 pub mod figures;
 pub mod forces;
 pub mod geometry;

@@ -347,6 +347,8 @@ enum Command {
     },
     /// List the built-in presets, one line each with particles and cost.
     Presets,
+    /// Write saved states as files ParaView (VTK) or OVITO (LAMMPS dump) opens.
+    Export(shearband::export::ExportArgs),
 }
 
 fn main() -> ExitCode {
@@ -595,6 +597,7 @@ fn dispatch(command: Command) -> anyhow::Result<()> {
         Command::Plan { study, out, array } => plan(&study, &out, &array).map(|_| ()),
         Command::Collect { dirs, report } => collect(&dirs, report.as_deref()),
         Command::Trade(args) => trade(args),
+        Command::Export(args) => shearband::export::export(&args),
         Command::Presets => {
             for (name, _) in shearband::presets::BUILT_IN {
                 println!("{}", shearband::presets::summary(&Params::load(name)?));
@@ -908,6 +911,7 @@ fn shear(session: Session, out: &Outputs) -> anyhow::Result<()> {
     let checkpoint = out.checkpoint.clone();
     let mut session = session
         .with_checkpoints(checkpoint.clone())
+        .with_vtk(out.results.join("vtk"))
         .with_stop_flag(Arc::clone(&stop));
     let target = (session.params.drive.duration / session.params.derived().dt).round() as u64;
     let progress = ProgressBar::new(target.saturating_sub(session.sim.steps));

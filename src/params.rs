@@ -58,6 +58,10 @@ pub struct RecordSettings {
     /// Count the walls' layers in the band statistics: contacts with a glued particle and
     /// the levels below two mean diameters (left out by default, see docs/validation.md).
     pub wall_layers: bool,
+    /// Every n-th frame is also written as VTK files (ParaView) into the results folder's
+    /// `vtk/`, with a `.pvd` time index kept valid after each ([`crate::export::vtk`]);
+    /// 0: none.
+    pub vtk_every: u64,
 }
 
 impl RecordSettings {
@@ -85,6 +89,7 @@ impl Default for RecordSettings {
             fit_range: None,
             tail_from: 1.0,
             wall_layers: false,
+            vtk_every: 0,
         }
     }
 }

@@ -11,6 +11,8 @@ use std::time::Instant;
 
 use anyhow::Context;
 
+use crate::export::Series;
+use crate::export::vtk::VtkSeries;
 use crate::measure::analysis::{Results, analyze, radius_moments};
 use crate::measure::fields::{BinFields, FieldAverage, Grid};
 use crate::measure::profile::{BandFit, SurfaceProfile, surface_height};
@@ -149,6 +151,8 @@ pub struct Session {
     last_frame: (Instant, u64),
     last_band: Option<BandFit>,
     last_stats: Stats,
+    /// Every `record.vtk_every`-th frame also goes here ([`Session::with_vtk`]).
+    vtk: Option<VtkSeries>,
 }
 
 impl Session {
@@ -248,6 +252,7 @@ impl Session {
             last_frame: (Instant::now(), 0),
             last_band: None,
             last_stats: Stats::default(),
+            vtk: None,
         }
     }
 
@@ -255,6 +260,19 @@ impl Session {
     /// `path`, replacing the previous one atomically.
     pub fn with_checkpoints(mut self, path: PathBuf) -> Self {
         self.checkpoint = Some(path);
+        self
+    }
+
+    /// Writes every `record.vtk_every`-th frame as VTK files into `dir` (nothing if 0). A
+    /// resumed run goes on with the index there, keeping the frames up to its checkpoint.
+    pub fn with_vtk(mut self, dir: PathBuf) -> Self {
+        self.vtk = (self.params.record.vtk_every > 0).then(|| {
+            if self.frames > 0 {
+                VtkSeries::continuing(&dir, self.sim.time)
+            } else {
+                VtkSeries::new(&dir)
+            }
+        });
         self
     }
 
@@ -485,7 +503,7 @@ impl Session {
             if self.sim.steps.is_multiple_of(every) {
                 self.sim.ensure_pair_records();
                 self.sim.check_health(self.ceiling)?;
-                self.frame();
+                self.frame()?;
             }
             if checkpoint_every > 0.0 && self.sim.time >= self.next_checkpoint - 0.5 * dt {
                 self.next_checkpoint += checkpoint_every;
@@ -500,9 +518,9 @@ impl Session {
         Ok(true)
     }
 
-    /// Measures and, if recording, sends a frame (the caller has made the pair records
-    /// current).
-    fn frame(&mut self) {
+    /// Measures, writes the VTK files of every `record.vtk_every`-th frame and, if
+    /// recording, sends a frame (the caller has made the pair records current).
+    fn frame(&mut self) -> anyhow::Result<()> {
         let mean_radius = self.params.derived().mean_radius;
         self.profile.accumulate(&self.sim);
         let profile = self.profile.profile();
@@ -522,9 +540,15 @@ impl Session {
                 })
                 .accumulate(sim);
         }
+        if let Some(vtk) = &mut self.vtk
+            && self.frames.is_multiple_of(self.params.record.vtk_every)
+        {
+            vtk.write(&self.sim, self.frames)
+                .with_context(|| format!("writing VTK frame {}", self.frames))?;
+        }
         let Some(recorder) = self.recorder.as_mut() else {
             self.frames += 1;
-            return;
+            return Ok(());
         };
         let now = Instant::now();
         let (t0, s0) = self.last_frame;
@@ -547,6 +571,7 @@ impl Session {
         };
         recorder.offer(frame);
         self.frames += 1;
+        Ok(())
     }
 
     /// Analyzes the time-averaged fields of the window so far (None before it starts).

@@ -24,9 +24,10 @@ use crate::state_check::{self, Findings};
 
 const MAGIC: &[u8; 8] = b"SHEARBND";
 /// Bumped whenever [`Snapshot`] changes shape (2: particles carry their identity; 3: a
-/// checkpoint's fields carry the filling height and its analysis settings). A version-2
-/// file without a run's part (a bed or a final state) has the current layout.
-pub const FORMAT_VERSION: u32 = 3;
+/// checkpoint's fields carry the filling height and its analysis settings; 4: a
+/// checkpoint's parameters carry `record.vtk_every`). A version-2 or -3 file without a
+/// run's part (a bed or a final state) has the current layout.
+pub const FORMAT_VERSION: u32 = 4;
 const HEADER: usize = 8 + 4 + 8 + 8;
 
 /// Why a saved state could not be read.
@@ -210,16 +211,20 @@ impl Snapshot {
                 .map(Snapshot::from)
                 .map_err(decode);
         }
-        let snapshot: Snapshot = postcard::from_bytes(payload).map_err(decode)?;
-        if version == 2 && snapshot.session.is_some() {
-            return Err(SnapshotError::Decode {
-                path,
-                message: "a checkpoint of format version 2 holds a run's fields in an older \
-                          layout; it cannot be resumed by this build (its bed can be rerun)"
-                    .into(),
-            });
+        if version < 4 {
+            let old: v3::Snapshot = postcard::from_bytes(payload).map_err(decode)?;
+            if version == 2 && old.session.is_some() {
+                return Err(SnapshotError::Decode {
+                    path,
+                    message: "a checkpoint of format version 2 holds a run's fields in an \
+                              older layout; it cannot be resumed by this build (its bed can be \
+                              rerun)"
+                        .into(),
+                });
+            }
+            return Ok(old.into());
         }
-        Ok(snapshot)
+        postcard::from_bytes(payload).map_err(decode)
     }
 
     /// What is inconsistent in the state, if anything ([`state_check::check`]).
@@ -353,7 +358,7 @@ mod v1 {
         pub skin: f64,
         pub particles: Particles,
         pub contacts: Vec<(Pair, ContactState)>,
-        pub session: Option<SessionState>,
+        pub session: Option<super::v3::SessionState>,
     }
 
     impl From<Snapshot> for super::Snapshot {
@@ -382,7 +387,123 @@ mod v1 {
                     id,
                 },
                 contacts: s.contacts,
-                session: s.session,
+                session: s.session.map(Into::into),
+            }
+        }
+    }
+}
+
+/// Formats 2 and 3, whose checkpoints' parameters lack `record.vtk_every` (read as 0);
+/// the particles and contacts have the current layout.
+mod v3 {
+    use super::*;
+    use crate::params::{CellGeometry, Drive, Material, ParticleSizes, Preparation, TimeStepping};
+
+    #[derive(Serialize, Deserialize)]
+    pub struct RecordSettings {
+        pub frames_per_second: f64,
+        pub force_every: u64,
+        pub max_force_segments: usize,
+        pub profile_window: f64,
+        pub surface_depth: f64,
+        pub checkpoint_every: f64,
+        pub average_after: f64,
+        pub field_bin: f64,
+        pub fit_range: Option<(f64, f64)>,
+        pub tail_from: f64,
+        pub wall_layers: bool,
+    }
+
+    #[derive(Serialize, Deserialize)]
+    pub struct Params {
+        pub name: String,
+        pub seed: u64,
+        pub material: Material,
+        pub particles: ParticleSizes,
+        pub cell: CellGeometry,
+        pub drive: Drive,
+        pub time: TimeStepping,
+        pub prepare: Preparation,
+        pub record: RecordSettings,
+    }
+
+    #[derive(Serialize, Deserialize)]
+    pub struct SessionState {
+        pub params: Params,
+        pub profile: SurfaceProfile,
+        pub frames: u64,
+        pub next_checkpoint: f64,
+        pub fields: Option<FieldAverage>,
+        pub average_from: f64,
+    }
+
+    #[derive(Serialize, Deserialize)]
+    pub struct Snapshot {
+        pub cell: Cell,
+        pub law: ContactLaw,
+        pub env: Environment,
+        pub dt: f64,
+        pub time: f64,
+        pub steps: u64,
+        pub rebuilds: u64,
+        pub skin: f64,
+        pub particles: Particles,
+        pub contacts: Vec<(Pair, ContactState)>,
+        pub session: Option<SessionState>,
+    }
+
+    impl From<SessionState> for super::SessionState {
+        fn from(s: SessionState) -> Self {
+            let p = s.params;
+            let r = p.record;
+            Self {
+                params: crate::params::Params {
+                    name: p.name,
+                    seed: p.seed,
+                    material: p.material,
+                    particles: p.particles,
+                    cell: p.cell,
+                    drive: p.drive,
+                    time: p.time,
+                    prepare: p.prepare,
+                    record: crate::params::RecordSettings {
+                        frames_per_second: r.frames_per_second,
+                        force_every: r.force_every,
+                        max_force_segments: r.max_force_segments,
+                        profile_window: r.profile_window,
+                        surface_depth: r.surface_depth,
+                        checkpoint_every: r.checkpoint_every,
+                        average_after: r.average_after,
+                        field_bin: r.field_bin,
+                        fit_range: r.fit_range,
+                        tail_from: r.tail_from,
+                        wall_layers: r.wall_layers,
+                        vtk_every: 0,
+                    },
+                },
+                profile: s.profile,
+                frames: s.frames,
+                next_checkpoint: s.next_checkpoint,
+                fields: s.fields,
+                average_from: s.average_from,
+            }
+        }
+    }
+
+    impl From<Snapshot> for super::Snapshot {
+        fn from(s: Snapshot) -> Self {
+            Self {
+                cell: s.cell,
+                law: s.law,
+                env: s.env,
+                dt: s.dt,
+                time: s.time,
+                steps: s.steps,
+                rebuilds: s.rebuilds,
+                skin: s.skin,
+                particles: s.particles,
+                contacts: s.contacts,
+                session: s.session.map(Into::into),
             }
         }
     }
@@ -465,5 +586,74 @@ mod tests {
         };
         let bytes = framed(1, &postcard::to_stdvec(&old).unwrap());
         assert_eq!(Snapshot::from_bytes(&bytes, "v1.state").unwrap(), want);
+    }
+
+    /// A checkpoint saved in format 3 (parameters without `record.vtk_every`) decodes, with
+    /// VTK output off, to the checkpoint it was made from.
+    #[test]
+    fn format_3_checkpoints_still_load() {
+        let sim = Simulation::random_packing(50, 0.004);
+        let params = Params::load("teaching").unwrap();
+        let mut want = Snapshot::of(&sim);
+        want.session = Some(SessionState {
+            params: params.clone(),
+            profile: crate::session::surface_profile(&params, &sim),
+            frames: 3,
+            next_checkpoint: 1.5,
+            fields: None,
+            average_from: 0.25,
+        });
+        let p = params.clone();
+        let r = p.record;
+        let run = want.session.as_ref().unwrap();
+        let old = v3::Snapshot {
+            cell: want.cell.clone(),
+            law: want.law,
+            env: want.env,
+            dt: want.dt,
+            time: want.time,
+            steps: want.steps,
+            rebuilds: want.rebuilds,
+            skin: want.skin,
+            particles: want.particles.clone(),
+            contacts: want.contacts.clone(),
+            session: Some(v3::SessionState {
+                params: v3::Params {
+                    name: p.name,
+                    seed: p.seed,
+                    material: p.material,
+                    particles: p.particles,
+                    cell: p.cell,
+                    drive: p.drive,
+                    time: p.time,
+                    prepare: p.prepare,
+                    record: v3::RecordSettings {
+                        frames_per_second: r.frames_per_second,
+                        force_every: r.force_every,
+                        max_force_segments: r.max_force_segments,
+                        profile_window: r.profile_window,
+                        surface_depth: r.surface_depth,
+                        checkpoint_every: r.checkpoint_every,
+                        average_after: r.average_after,
+                        field_bin: r.field_bin,
+                        fit_range: r.fit_range,
+                        tail_from: r.tail_from,
+                        wall_layers: r.wall_layers,
+                    },
+                },
+                profile: run.profile.clone(),
+                frames: run.frames,
+                next_checkpoint: run.next_checkpoint,
+                fields: None,
+                average_from: run.average_from,
+            }),
+        };
+        let bytes = framed(3, &postcard::to_stdvec(&old).unwrap());
+        assert_eq!(Snapshot::decode(&bytes, "v3.ckpt").unwrap(), want);
+        // The current format carries the field.
+        let mut vtk = want.clone();
+        vtk.session.as_mut().unwrap().params.record.vtk_every = 7;
+        let current = Snapshot::decode(&vtk.to_bytes(), "v4.ckpt").unwrap();
+        assert_eq!(current, vtk);
     }
 }

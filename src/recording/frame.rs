@@ -3,9 +3,11 @@
 
 use glam::DVec3;
 
+use crate::forces::PairForce;
 use crate::geometry::Cell;
 use crate::measure::profile::{BandFit, Profile};
 use crate::measure::stats::Stats;
+use crate::neighbor::Pair;
 use crate::particles::Kind;
 use crate::simulation::Simulation;
 
@@ -147,23 +149,46 @@ impl FrameCapture {
     }
 }
 
-/// The network of touching contacts (pairs with at least one mobile particle).
-pub fn force_network(sim: &Simulation, options: ForceOptions) -> ForceNetwork {
+/// A touching contact of the pair records: the centres it joins and its evaluation.
+#[derive(Clone, Copy, Debug)]
+pub struct Touching<'a> {
+    pub pair: Pair,
+    /// Centre of particle i \[m\].
+    pub a: DVec3,
+    /// Centre of particle j's image R(kΘ)·x_j, the partner i touches \[m\].
+    pub b: DVec3,
+    pub record: &'a PairForce,
+}
+
+/// The contacts with overlap > 0 in list order (pairs with at least one mobile particle;
+/// two glued particles never interact), read from the pair records, which the caller has
+/// made current ([`Simulation::ensure_pair_records`]).
+pub fn touching(sim: &Simulation) -> impl Iterator<Item = Touching<'_>> {
     let p = &sim.particles;
+    sim.neighbors
+        .pairs
+        .iter()
+        .zip(&sim.pair_forces)
+        .filter(|(_, out)| out.overlap > 0.0)
+        .map(|(&pair, record)| Touching {
+            pair,
+            a: p.pos[pair.i as usize],
+            b: sim.cell.image(pair.image).apply(p.pos[pair.j as usize]),
+            record,
+        })
+}
+
+/// The network of touching contacts ([`touching`]).
+pub fn force_network(sim: &Simulation, options: ForceOptions) -> ForceNetwork {
     let mut chosen: Vec<(DVec3, DVec3, f64)> = Vec::new();
-    for (pair, out) in sim.neighbors.pairs.iter().zip(&sim.pair_forces) {
-        if out.overlap <= 0.0 {
-            continue;
-        }
-        let a = p.pos[pair.i as usize];
-        let b = sim.cell.image(pair.image).apply(p.pos[pair.j as usize]);
+    for Touching { a, b, record, .. } in touching(sim) {
         if let Some((lo, hi)) = options.slab {
             let z = 0.5 * (a.z + b.z);
             if z < lo || z > hi {
                 continue;
             }
         }
-        chosen.push((a, b, out.normal_force));
+        chosen.push((a, b, record.normal_force));
     }
     let total = chosen.len();
     let stride = total.div_ceil(options.max_segments.max(1)).max(1);
