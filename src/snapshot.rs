@@ -33,11 +33,9 @@ const HEADER: usize = 8 + 4 + 8 + 8;
 /// Why a saved state could not be read.
 #[derive(Debug, thiserror::Error)]
 pub enum SnapshotError {
-    #[error("cannot read {path}: {source}")]
-    Io {
-        path: String,
-        source: std::io::Error,
-    },
+    /// The OS error is part of the message, not a source, so that it is stated once.
+    #[error("cannot read {path}: {error}")]
+    Io { path: String, error: std::io::Error },
     #[error("{path} is not a shearband state file (bad magic bytes)")]
     NotASnapshot { path: String },
     #[error("{path} has format version {found}; this build reads versions 1 to {expected}")]
@@ -263,9 +261,9 @@ impl Snapshot {
     /// file whose size is not the one it declares is refused before the rest is read.
     pub fn load(path: &Path) -> Result<Self, SnapshotError> {
         let label = path.display().to_string();
-        let io = |source| SnapshotError::Io {
+        let io = |error| SnapshotError::Io {
             path: label.clone(),
-            source,
+            error,
         };
         let mut file = std::fs::File::open(path).map_err(io)?;
         let size = file.metadata().map_err(io)?.len();

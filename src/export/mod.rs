@@ -53,8 +53,7 @@ pub struct ExportArgs {
     /// order.
     #[arg(required = true, value_name = "STATE")]
     pub states: Vec<PathBuf>,
-    /// vtk: per state a .vtu of particles and a .vtp of contacts, with a .pvd time index
-    /// (ParaView); lammps-dump: one text dump per state (OVITO).
+    /// What to write.
     #[arg(long, value_enum)]
     pub format: Format,
     /// Output folder.

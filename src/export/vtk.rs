@@ -74,10 +74,12 @@ fn array<T: Scalar>(
     for v in values {
         v.put(&mut bytes);
     }
+    // The tuple count is what field data (the time) is read by.
+    let tuples = bytes.len() / (components * size_of::<T>());
     let _ = write!(
         xml,
         "{:indent$}<DataArray type=\"{}\" Name=\"{name}\" NumberOfComponents=\"{components}\" \
-         format=\"binary\">",
+         NumberOfTuples=\"{tuples}\" format=\"binary\">",
         "",
         T::NAME
     );
@@ -373,7 +375,8 @@ mod tests {
             .collect();
         assert_eq!(values, [1.5, -2.0]);
         assert!(xml.starts_with(
-            "<DataArray type=\"Float64\" Name=\"a\" NumberOfComponents=\"1\" format=\"binary\">"
+            "<DataArray type=\"Float64\" Name=\"a\" NumberOfComponents=\"1\" \
+             NumberOfTuples=\"2\" format=\"binary\">"
         ));
     }
 

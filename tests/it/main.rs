@@ -9,6 +9,7 @@ mod bed;
 mod checkpoint;
 mod cli;
 mod collision;
+mod export;
 mod fields;
 mod figures;
 mod hostile_states;
