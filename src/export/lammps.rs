@@ -9,8 +9,8 @@
 //! ITEM: ATOMS id type x y z radius vx vy vz omegax omegay omegaz
 //! ```
 //!
-//! As LAMMPS numbers atoms and types from 1, `id` is the identity + 1 and `type` the kind
-//! + 1 (1 mobile, 2 glued at rest, 3 glued turning). The time \[s\] comes first, as LAMMPS
+//! As LAMMPS numbers atoms and types from 1, `id` is the identity plus 1 and `type` the
+//! kind plus 1 (1 mobile, 2 glued at rest, 3 glued turning). The time \[s\] comes first, as LAMMPS
 //! writes it with `dump_modify time yes`; the step follows. The box holds the cell and
 //! every particle ([`super::bounding_box`]); it is not periodic (`ff ff ff`) even for a
 //! wedge, whose periodicity is a rotation, not a shift along an axis. SI units (LAMMPS

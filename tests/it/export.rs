@@ -440,8 +440,8 @@ fn lammps_dumps_read_back_in_ovito_as_the_states_hold_them() {
         assert_eq!(d["pbc"], serde_json::json!([false, false, false]));
         // The cell matrix: three edge vectors (columns 0-2) and the origin (column 3).
         let cell: Vec<Vec<f64>> = serde_json::from_value(d["cell"].clone()).unwrap();
-        for axis in 0..3 {
-            let (lo, len) = (cell[axis][3], cell[axis][axis]);
+        for (axis, row) in cell.iter().enumerate() {
+            let (lo, len) = (row[3], row[axis]);
             for &i in &order {
                 let (x, a) = (p.pos[i].to_array()[axis], p.radius[i]);
                 assert!(
