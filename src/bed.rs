@@ -15,6 +15,11 @@ use crate::snapshot::{Snapshot, fnv1a};
 /// Hash of the parameters a bed depends on (kc, Ω, duration, time step and Verlet skin of
 /// the sheared run and recording settings excluded).
 pub fn bed_key(params: &Params) -> u64 {
+    fnv1a(key_text(params).as_bytes())
+}
+
+/// The text [`bed_key`] hashes.
+pub(crate) fn key_text(params: &Params) -> String {
     let mut p = params.clone();
     p.material.kc = 0.0;
     p.drive.omega = 0.0;
@@ -29,8 +34,9 @@ pub fn bed_key(params: &Params) -> u64 {
     // every rebuild, and particles carry their identity; 4: small beds in about 16 blocks of
     // the pair pass, which sums their forces in another order; 5: beds of 2048-4095
     // particles renumbered too), so old caches are not used.
-    let text = format!("bed v5\n{}", toml::to_string(&p).expect("params serialize"));
-    fnv1a(text.as_bytes())
+    // `record.vtk_every`, added after, is left out, so that cached beds keep their keys.
+    let text = toml::to_string(&p).expect("params serialize");
+    format!("bed v5\n{}", text.replace("\nvtk_every = 0\n", "\n"))
 }
 
 /// Default cache file of a preset's bed.

@@ -586,6 +586,19 @@ mod tests {
         assert_eq!(Snapshot::from_bytes(&bytes, "v1.state").unwrap(), want);
     }
 
+    /// The key of a cached bed is hashed from the parameters as they were written before
+    /// `record.vtk_every`, so that beds cached then are still found.
+    #[test]
+    fn bed_keys_are_those_of_format_3_parameters() {
+        for (name, _) in crate::presets::BUILT_IN {
+            let text = crate::bed::key_text(&Params::load(name).unwrap());
+            let (version, params) = text.split_once('\n').unwrap();
+            assert_eq!(version, "bed v5");
+            let old: v3::Params = toml::from_str(params).unwrap();
+            assert_eq!(toml::to_string(&old).unwrap(), params, "{name}");
+        }
+    }
+
     /// A checkpoint saved in format 3 (parameters without `record.vtk_every`) decodes, with
     /// VTK output off, to the checkpoint it was made from.
     #[test]
