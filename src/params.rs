@@ -59,8 +59,8 @@ pub struct RecordSettings {
     /// the levels below two mean diameters (left out by default, see docs/validation.md).
     pub wall_layers: bool,
     /// Every n-th frame is also written as VTK files (ParaView) into the results folder's
-    /// `vtk/`, with a `.pvd` time index kept valid after each ([`crate::export::vtk`]);
-    /// 0: none.
+    /// `vtk/`, with a `.pvd` time index kept valid after each ([`crate::export::vtk`]), at
+    /// about 150 bytes per particle and as many per contact; 0: none.
     pub vtk_every: u64,
 }
 
