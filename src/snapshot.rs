@@ -25,19 +25,17 @@ use crate::state_check::{self, Findings};
 const MAGIC: &[u8; 8] = b"SHEARBND";
 /// Bumped whenever [`Snapshot`] changes shape (2: particles carry their identity; 3: a
 /// checkpoint's fields carry the filling height and its analysis settings; 4: the law is
-/// named, and a run's parameters say which). A file of version 2 or 3 without a run's part
-/// (a bed or a final state) still loads, its law Luding's.
+/// named, and a checkpoint's parameters carry `[contact]` and `record.vtk_every`). Files of
+/// versions 1 to 3 still load, their law Luding's.
 pub const FORMAT_VERSION: u32 = 4;
 const HEADER: usize = 8 + 4 + 8 + 8;
 
 /// Why a saved state could not be read.
 #[derive(Debug, thiserror::Error)]
 pub enum SnapshotError {
-    #[error("cannot read {path}: {source}")]
-    Io {
-        path: String,
-        source: std::io::Error,
-    },
+    /// The OS error is part of the message, not a source, so that it is stated once.
+    #[error("cannot read {path}: {error}")]
+    Io { path: String, error: std::io::Error },
     #[error("{path} is not a shearband state file (bad magic bytes)")]
     NotASnapshot { path: String },
     #[error("{path} has format version {found}; this build reads versions 1 to {expected}")]
@@ -211,20 +209,18 @@ impl Snapshot {
                 .map(Snapshot::from)
                 .map_err(decode);
         }
-        if version < FORMAT_VERSION {
-            let (state, session) =
-                postcard::take_from_bytes::<v3::State>(payload).map_err(decode)?;
-            if session != [0] {
+        if version < 4 {
+            let old: v3::Snapshot = postcard::from_bytes(payload).map_err(decode)?;
+            if version == 2 && old.session.is_some() {
                 return Err(SnapshotError::Decode {
                     path,
-                    message: format!(
-                        "a checkpoint of format version {version} holds a run's parameters \
-                         in an older layout; it cannot be resumed by this build (its bed \
-                         can be rerun)"
-                    ),
+                    message: "a checkpoint of format version 2 holds a run's fields in an \
+                              older layout; it cannot be resumed by this build (its bed can be \
+                              rerun)"
+                        .into(),
                 });
             }
-            return Ok(state.into());
+            return Ok(old.into());
         }
         postcard::from_bytes(payload).map_err(decode)
     }
@@ -265,9 +261,9 @@ impl Snapshot {
     /// file whose size is not the one it declares is refused before the rest is read.
     pub fn load(path: &Path) -> Result<Self, SnapshotError> {
         let label = path.display().to_string();
-        let io = |source| SnapshotError::Io {
+        let io = |error| SnapshotError::Io {
             path: label.clone(),
-            source,
+            error,
         };
         let mut file = std::fs::File::open(path).map_err(io)?;
         let size = file.metadata().map_err(io)?.len();
@@ -360,7 +356,7 @@ mod v1 {
         pub skin: f64,
         pub particles: Particles,
         pub contacts: Vec<(Pair, ContactState)>,
-        pub session: Option<SessionState>,
+        pub session: Option<super::v3::SessionState>,
     }
 
     impl From<Snapshot> for super::Snapshot {
@@ -389,18 +385,58 @@ mod v1 {
                     id,
                 },
                 contacts: s.contacts,
-                session: s.session,
+                session: s.session.map(Into::into),
             }
         }
     }
 }
 
-/// Formats 2 and 3 up to the run's part: the law unnamed (Luding's).
+/// Formats 2 and 3, whose checkpoints' parameters lack `record.vtk_every` (read as 0);
+/// the particles and contacts have the current layout.
 mod v3 {
     use super::*;
+    use crate::params::{CellGeometry, Drive, Material, ParticleSizes, Preparation, TimeStepping};
 
     #[derive(Serialize, Deserialize)]
-    pub struct State {
+    pub struct RecordSettings {
+        pub frames_per_second: f64,
+        pub force_every: u64,
+        pub max_force_segments: usize,
+        pub profile_window: f64,
+        pub surface_depth: f64,
+        pub checkpoint_every: f64,
+        pub average_after: f64,
+        pub field_bin: f64,
+        pub fit_range: Option<(f64, f64)>,
+        pub tail_from: f64,
+        pub wall_layers: bool,
+    }
+
+    #[derive(Serialize, Deserialize)]
+    pub struct Params {
+        pub name: String,
+        pub seed: u64,
+        pub material: Material,
+        pub particles: ParticleSizes,
+        pub cell: CellGeometry,
+        pub drive: Drive,
+        pub time: TimeStepping,
+        pub prepare: Preparation,
+        pub record: RecordSettings,
+    }
+
+    #[derive(Serialize, Deserialize)]
+    pub struct SessionState {
+        pub params: Params,
+        pub profile: SurfaceProfile,
+        pub frames: u64,
+        pub next_checkpoint: f64,
+        pub fields: Option<FieldAverage>,
+        pub average_from: f64,
+    }
+
+    #[derive(Serialize, Deserialize)]
+    pub struct Snapshot {
         pub cell: Cell,
         pub law: Luding,
         pub env: Environment,
@@ -411,10 +447,50 @@ mod v3 {
         pub skin: f64,
         pub particles: Particles,
         pub contacts: Vec<(Pair, ContactState)>,
+        pub session: Option<SessionState>,
     }
 
-    impl From<State> for super::Snapshot {
-        fn from(s: State) -> Self {
+    impl From<SessionState> for super::SessionState {
+        fn from(s: SessionState) -> Self {
+            let p = s.params;
+            let r = p.record;
+            Self {
+                params: crate::params::Params {
+                    name: p.name,
+                    seed: p.seed,
+                    contact: Default::default(),
+                    material: p.material,
+                    particles: p.particles,
+                    cell: p.cell,
+                    drive: p.drive,
+                    time: p.time,
+                    prepare: p.prepare,
+                    record: crate::params::RecordSettings {
+                        frames_per_second: r.frames_per_second,
+                        force_every: r.force_every,
+                        max_force_segments: r.max_force_segments,
+                        profile_window: r.profile_window,
+                        surface_depth: r.surface_depth,
+                        checkpoint_every: r.checkpoint_every,
+                        average_after: r.average_after,
+                        field_bin: r.field_bin,
+                        fit_range: r.fit_range,
+                        tail_from: r.tail_from,
+                        wall_layers: r.wall_layers,
+                        vtk_every: 0,
+                    },
+                },
+                profile: s.profile,
+                frames: s.frames,
+                next_checkpoint: s.next_checkpoint,
+                fields: s.fields,
+                average_from: s.average_from,
+            }
+        }
+    }
+
+    impl From<Snapshot> for super::Snapshot {
+        fn from(s: Snapshot) -> Self {
             Self {
                 cell: s.cell,
                 law: s.law.into(),
@@ -426,7 +502,7 @@ mod v3 {
                 skin: s.skin,
                 particles: s.particles,
                 contacts: s.contacts,
-                session: None,
+                session: s.session.map(Into::into),
             }
         }
     }
@@ -456,38 +532,6 @@ mod tests {
         gamma_t: 5e-4,
         mu: 0.5,
     };
-
-    /// A bed saved in format 3 (the law unnamed) loads as Luding's; a checkpoint of
-    /// format 3 is refused, naming why.
-    #[test]
-    fn format_3_beds_load_and_checkpoints_are_refused() {
-        let mut sim = crate::simulation::Simulation::random_packing(40, 0.004);
-        sim.law = LUDING.into();
-        let want = Snapshot::of(&sim);
-        let old = v3::State {
-            cell: want.cell.clone(),
-            law: LUDING,
-            env: want.env,
-            dt: want.dt,
-            time: want.time,
-            steps: want.steps,
-            rebuilds: want.rebuilds,
-            skin: want.skin,
-            particles: want.particles.clone(),
-            contacts: want.contacts.clone(),
-        };
-        let mut payload = postcard::to_stdvec(&old).unwrap();
-        payload.push(0); // no run's part
-        let bed = Snapshot::decode(&framed(3, &payload), "v3.bed").unwrap();
-        assert_eq!(bed, want);
-        *payload.last_mut().unwrap() = 1; // a run's part follows
-        let err = Snapshot::decode(&framed(3, &payload), "v3.ckpt").unwrap_err();
-        assert!(
-            err.to_string()
-                .contains("format version 3 holds a run's parameters"),
-            "{err}"
-        );
-    }
 
     /// A state saved in format 1 (particles without identity) loads, its particles
     /// numbered by identity, and equals the state it was made from.
@@ -543,5 +587,91 @@ mod tests {
         };
         let bytes = framed(1, &postcard::to_stdvec(&old).unwrap());
         assert_eq!(Snapshot::from_bytes(&bytes, "v1.state").unwrap(), want);
+    }
+
+    /// The key of a cached bed is hashed from the parameters as they were written before
+    /// `record.vtk_every`, so that beds cached then are still found.
+    #[test]
+    fn bed_keys_are_those_of_format_3_parameters() {
+        for (name, _) in crate::presets::BUILT_IN {
+            let text = crate::bed::key_text(&Params::load(name).unwrap());
+            let (version, params) = text.split_once('\n').unwrap();
+            assert_eq!(version, "bed v5");
+            let old: v3::Params = toml::from_str(params).unwrap();
+            assert_eq!(toml::to_string(&old).unwrap(), params, "{name}");
+        }
+    }
+
+    /// A checkpoint saved in format 3 (the law unnamed, parameters without `[contact]` and
+    /// `record.vtk_every`) decodes, with Luding's law and VTK output off, to the checkpoint
+    /// it was made from.
+    #[test]
+    fn format_3_checkpoints_still_load() {
+        let sim = Simulation::random_packing(50, 0.004);
+        let params = Params::load("teaching").unwrap();
+        let mut want = Snapshot::of(&sim);
+        want.session = Some(SessionState {
+            params: params.clone(),
+            profile: crate::session::surface_profile(&params, &sim),
+            frames: 3,
+            next_checkpoint: 1.5,
+            fields: None,
+            average_from: 0.25,
+        });
+        let p = params.clone();
+        let r = p.record;
+        let run = want.session.as_ref().unwrap();
+        let Law::Luding(law) = want.law else {
+            unreachable!("the random packing has Luding's law")
+        };
+        let old = v3::Snapshot {
+            cell: want.cell.clone(),
+            law,
+            env: want.env,
+            dt: want.dt,
+            time: want.time,
+            steps: want.steps,
+            rebuilds: want.rebuilds,
+            skin: want.skin,
+            particles: want.particles.clone(),
+            contacts: want.contacts.clone(),
+            session: Some(v3::SessionState {
+                params: v3::Params {
+                    name: p.name,
+                    seed: p.seed,
+                    material: p.material,
+                    particles: p.particles,
+                    cell: p.cell,
+                    drive: p.drive,
+                    time: p.time,
+                    prepare: p.prepare,
+                    record: v3::RecordSettings {
+                        frames_per_second: r.frames_per_second,
+                        force_every: r.force_every,
+                        max_force_segments: r.max_force_segments,
+                        profile_window: r.profile_window,
+                        surface_depth: r.surface_depth,
+                        checkpoint_every: r.checkpoint_every,
+                        average_after: r.average_after,
+                        field_bin: r.field_bin,
+                        fit_range: r.fit_range,
+                        tail_from: r.tail_from,
+                        wall_layers: r.wall_layers,
+                    },
+                },
+                profile: run.profile.clone(),
+                frames: run.frames,
+                next_checkpoint: run.next_checkpoint,
+                fields: None,
+                average_from: run.average_from,
+            }),
+        };
+        let bytes = framed(3, &postcard::to_stdvec(&old).unwrap());
+        assert_eq!(Snapshot::decode(&bytes, "v3.ckpt").unwrap(), want);
+        // The current format carries the field.
+        let mut vtk = want.clone();
+        vtk.session.as_mut().unwrap().params.record.vtk_every = 7;
+        let current = Snapshot::decode(&vtk.to_bytes(), "v4.ckpt").unwrap();
+        assert_eq!(current, vtk);
     }
 }
