@@ -111,35 +111,17 @@ const FIGURE_TABS: [(&str, &str); 5] = [
 ];
 
 /// Opens the recording stream on `sink`, with the default layout and the static series styles.
-pub fn open(sink: &Sink, app_id: &str) -> anyhow::Result<RecordingStream> {
+pub fn open(sinks: &[Sink], app_id: &str) -> anyhow::Result<RecordingStream> {
     let app_id = rerun::ApplicationId::try_from(app_id.to_owned())
         .map_err(|e| anyhow::anyhow!("invalid Rerun application id {app_id:?}: {e}"))?;
     let builder = RecordingStreamBuilder::new(app_id).with_default_blueprint(blueprint());
-    let rec = match sink {
-        Sink::File(path) => {
-            if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-                std::fs::create_dir_all(dir)
-                    .with_context(|| format!("cannot create the directory {}", dir.display()))?;
-            }
-            builder
-                .save(path)
-                .with_context(|| format!("cannot write the recording to {}", path.display()))?
-        }
-        Sink::Connect(url) => {
-            let url = url.as_deref().unwrap_or(rerun::DEFAULT_CONNECT_URL);
-            builder
-                .connect_grpc_opts(url)
-                .with_context(|| format!("cannot connect to a Rerun viewer at {url}"))?
-        }
-        Sink::Spawn => builder.spawn().map_err(|e| {
-            anyhow::anyhow!(
-                "cannot spawn the Rerun viewer: {e}\n\
-                 Install the viewer matching the SDK (0.36.3), e.g. \
-                 `cargo install rerun-cli --locked --version 0.36.3` or \
-                 `pip install rerun-sdk==0.36.3`, or save to a file / connect instead."
-            )
-        })?,
-    };
+    let mut opened: Vec<Box<dyn rerun::sink::LogSink>> = Vec::with_capacity(sinks.len());
+    for sink in sinks {
+        opened.push(open_sink(sink)?);
+    }
+    let rec = builder
+        .set_sinks(opened)
+        .context("cannot start the Rerun recording stream")?;
     rec.log_static("/", &ViewCoordinates::RIGHT_HAND_Z_UP())?;
     for (path, name) in STATS_SERIES {
         rec.log_static(path, &SeriesLines::new().with_names([name]))?;
@@ -161,6 +143,73 @@ pub fn open(sink: &Sink, app_id: &str) -> anyhow::Result<RecordingStream> {
         &BarChart::update_fields().with_color(style::PROFILE_FIT),
     )?;
     Ok(rec)
+}
+
+/// One sink of a recording: a file, a viewer's gRPC address, a spawned viewer, or the web
+/// viewer served from this process.
+fn open_sink(sink: &Sink) -> anyhow::Result<Box<dyn rerun::sink::LogSink>> {
+    Ok(match sink {
+        Sink::File(path) => {
+            if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+                std::fs::create_dir_all(dir)
+                    .with_context(|| format!("cannot create the directory {}", dir.display()))?;
+            }
+            Box::new(
+                rerun::sink::FileSink::new(path)
+                    .with_context(|| format!("cannot write the recording to {}", path.display()))?,
+            )
+        }
+        Sink::Connect(url) => {
+            let url = url.as_deref().unwrap_or(rerun::DEFAULT_CONNECT_URL);
+            let uri: rerun::external::re_uri::ProxyUri = url
+                .parse()
+                .with_context(|| format!("{url} is not a Rerun gRPC address"))?;
+            super::reachable(&uri.origin.host.to_string(), uri.origin.port)
+                .with_context(|| format!("no Rerun viewer listens at {url}"))?;
+            Box::new(rerun::sink::GrpcSink::new(uri))
+        }
+        Sink::Spawn => {
+            rerun::spawn(&rerun::SpawnOptions::default()).map_err(|e| {
+                anyhow::anyhow!(
+                    "cannot spawn the Rerun viewer: {e}\n\
+                     Install the viewer matching the SDK (0.36.3), e.g. \
+                     `cargo install rerun-cli --locked --version 0.36.3` or \
+                     `pip install rerun-sdk==0.36.3`, or use --web, save to a file or connect instead."
+                )
+            })?;
+            let uri = rerun::DEFAULT_CONNECT_URL
+                .parse()
+                .context("the default Rerun address")?;
+            Box::new(rerun::sink::GrpcSink::new(uri))
+        }
+        Sink::Web(web) => {
+            let loopback = web
+                .bind
+                .parse::<std::net::IpAddr>()
+                .is_ok_and(|ip| ip.is_loopback());
+            let mut options = rerun::ServerOptions::default();
+            if !loopback {
+                // The viewer's page comes from this host's address, not from localhost.
+                options.cors_allowed_origins = vec![format!("http://*:{}", web.web_port)];
+            }
+            rerun::web_viewer::new_sink(
+                false,
+                &web.bind,
+                web.web_port.into(),
+                None,
+                web.grpc_port,
+                options,
+            )
+            .map_err(|e| {
+                anyhow::anyhow!(
+                    "cannot serve the web viewer on {}:{} (gRPC port {}): {e}",
+                    web.bind,
+                    web.web_port,
+                    web.grpc_port
+                )
+            })?
+        }
+    })
 }
 
 /// Default layout: particles and force network in 3D side by side, then the profile plot,

@@ -24,6 +24,52 @@ pub enum Sink {
     Connect(Option<String>),
     /// Spawn a viewer (`rerun` on PATH) and stream to it.
     Spawn,
+    /// Serve Rerun's web viewer (shipped in the binary) and the stream from this process.
+    Web(WebSink),
+}
+
+/// Where the web viewer and its stream are served.
+#[derive(Clone, Debug, PartialEq)]
+pub struct WebSink {
+    /// Address both servers bind: 127.0.0.1 by default, 0.0.0.0 to open them to a room.
+    pub bind: String,
+    /// Port of the page (HTML, JavaScript, the viewer's wasm).
+    pub web_port: u16,
+    /// Port of the gRPC stream the page connects to.
+    pub grpc_port: u16,
+}
+
+impl WebSink {
+    /// Rerun's default ports (9090 for the page, 9876 for the stream).
+    pub fn new(bind: &str) -> Self {
+        Self {
+            bind: bind.to_string(),
+            web_port: 9090,
+            grpc_port: 9876,
+        }
+    }
+
+    /// The page's address, with the stream it connects to in its query.
+    pub fn url(&self) -> String {
+        format!(
+            "http://{0}:{1}/?url=rerun%2Bhttp://{0}:{2}/proxy",
+            self.bind, self.web_port, self.grpc_port
+        )
+    }
+}
+
+/// Whether something accepts TCP connections at `host:port` (within a second): a viewer to
+/// stream to is looked for before a run starts, not after it ends.
+pub fn reachable(host: &str, port: u16) -> std::io::Result<()> {
+    use std::net::ToSocketAddrs;
+    let mut last = std::io::Error::other(format!("{host}:{port} has no address"));
+    for addr in (host, port).to_socket_addrs()? {
+        match std::net::TcpStream::connect_timeout(&addr, std::time::Duration::from_secs(1)) {
+            Ok(_) => return Ok(()),
+            Err(e) => last = e,
+        }
+    }
+    Err(last)
 }
 
 /// Messages to the recorder thread, in order.
@@ -46,9 +92,12 @@ pub enum Message {
 /// Handle of the recorder thread.
 pub struct Recorder {
     sender: Option<Sender<Message>>,
-    handle: Option<JoinHandle<anyhow::Result<()>>>,
+    handle: Option<JoinHandle<anyhow::Result<rerun::RecordingStream>>>,
     skipped: Arc<AtomicU64>,
     sent: u64,
+    /// The stream after [`Recorder::finish`], kept while a served web viewer shows it.
+    serving: Option<rerun::RecordingStream>,
+    web: bool,
 }
 
 /// Frames that may wait in the channel before new ones are skipped.
@@ -57,10 +106,17 @@ pub const CHANNEL_CAPACITY: usize = 8;
 impl Recorder {
     /// Opens the sink and starts the recorder thread.
     pub fn start(sink: Sink, app_id: &str) -> anyhow::Result<Self> {
-        let rec = log::open(&sink, app_id)?;
+        Self::start_all(vec![sink], app_id)
+    }
+
+    /// Opens every sink (a file and a live viewer at once, say) and starts the recorder
+    /// thread, which sends each message to all of them.
+    pub fn start_all(sinks: Vec<Sink>, app_id: &str) -> anyhow::Result<Self> {
+        let web = sinks.iter().any(|s| matches!(s, Sink::Web(_)));
+        let rec = log::open(&sinks, app_id)?;
         let (sender, receiver) = bounded::<Message>(CHANNEL_CAPACITY);
         let handle = std::thread::Builder::new().name("recorder".into()).spawn(
-            move || -> anyhow::Result<()> {
+            move || -> anyhow::Result<rerun::RecordingStream> {
                 let mut segment: Option<Segment> = None;
                 for message in receiver {
                     match message {
@@ -79,7 +135,7 @@ impl Recorder {
                     }
                 }
                 rec.flush_blocking()?;
-                Ok(())
+                Ok(rec)
             },
         )?;
         Ok(Self {
@@ -87,6 +143,8 @@ impl Recorder {
             handle: Some(handle),
             skipped: Arc::new(AtomicU64::new(0)),
             sent: 0,
+            serving: None,
+            web,
         })
     }
 
@@ -123,15 +181,27 @@ impl Recorder {
         self.sent
     }
 
-    /// Closes the channel, waits for everything to be written and flushed.
+    /// Closes the channel, waits for everything to be written and flushed. A served web
+    /// viewer keeps serving the recording until the recorder is dropped.
     pub fn finish(&mut self) -> anyhow::Result<()> {
         self.sender.take();
         match self.handle.take() {
-            Some(h) => h
-                .join()
-                .map_err(|_| anyhow::anyhow!("the recorder thread panicked"))?,
+            Some(h) => {
+                let rec = h
+                    .join()
+                    .map_err(|_| anyhow::anyhow!("the recorder thread panicked"))??;
+                if self.web {
+                    self.serving = Some(rec);
+                }
+                Ok(())
+            }
             None => Ok(()),
         }
+    }
+
+    /// Whether the recording is served to web viewers (until the recorder is dropped).
+    pub fn serves_web(&self) -> bool {
+        self.web
     }
 }
 

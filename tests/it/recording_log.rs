@@ -625,3 +625,84 @@ fn results_carry_tables_bars_and_the_figures() {
         );
     }
 }
+
+/// A port nothing listens on now.
+fn free_port() -> u16 {
+    std::net::TcpListener::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port()
+}
+
+/// A whole HTTP/1.1 response to `GET path` from 127.0.0.1:`port`.
+fn http_get(port: u16, path: &str) -> Vec<u8> {
+    use std::io::{Read, Write};
+    let mut s = std::net::TcpStream::connect(("127.0.0.1", port)).unwrap();
+    write!(
+        s,
+        "GET {path} HTTP/1.1\r\nHost: 127.0.0.1:{port}\r\nConnection: close\r\n\r\n"
+    )
+    .unwrap();
+    let mut out = Vec::new();
+    s.read_to_end(&mut out).unwrap();
+    out
+}
+
+/// `Sink::Web` beside `Sink::File`: the page and the viewer's wasm are served over HTTP
+/// from this process while frames are logged and after the run, the stream's port accepts
+/// connections, and the file holds every frame.
+#[test]
+fn the_web_viewer_is_served_beside_the_saved_recording() {
+    use shearband::recording::WebSink;
+    let web = WebSink {
+        bind: "127.0.0.1".into(),
+        web_port: free_port(),
+        grpc_port: free_port(),
+    };
+    let path = temp_rrd("web");
+    let _ = std::fs::remove_file(&path);
+    let mut rec = Recorder::start_all(
+        vec![Sink::Web(web.clone()), Sink::File(path.clone())],
+        "shearband_test",
+    )
+    .unwrap();
+    assert!(rec.serves_web());
+    rec.send(Message::Scene(Box::new(scene())));
+    rec.send(Message::Segment(Box::new(segment("kc=50 N/m", 0.0, 0.05))));
+    for k in 0..3 {
+        rec.send(Message::Frame(Box::new(frame(k, true, k == 2))));
+    }
+    let page = String::from_utf8_lossy(&http_get(web.web_port, "/")).to_string();
+    assert!(
+        page.starts_with("HTTP/1.1 200"),
+        "{}",
+        &page[..page.len().min(200)]
+    );
+    assert!(page.contains("re_viewer"), "the viewer's page");
+    let wasm = http_get(web.web_port, "/re_viewer_bg.wasm");
+    let body = wasm.windows(4).position(|w| w == b"\r\n\r\n").unwrap() + 4;
+    // The body may come in chunks, each after its length line.
+    let head = &wasm[body..body + 64];
+    assert!(
+        head.windows(4).any(|w| w == b"\0asm"),
+        "a WebAssembly module: {head:?}"
+    );
+    assert!(
+        wasm.len() - body > 10_000_000,
+        "{} bytes",
+        wasm.len() - body
+    );
+    shearband::recording::reachable("127.0.0.1", web.grpc_port).unwrap();
+    rec.finish().unwrap();
+    // The run is over; the page is still served until the recorder is dropped.
+    assert!(http_get(web.web_port, "/").starts_with(b"HTTP/1.1 200"));
+    let rrd = read_rrd(&path).unwrap();
+    assert!(rrd.complete(), "{:?}", rrd.error);
+    assert_eq!(rrd.entity(paths::PARTICLES).temporal().count(), 3);
+    assert!(web.url().contains(&format!(
+        ":{}/?url=rerun%2Bhttp://127.0.0.1:{}/proxy",
+        web.web_port, web.grpc_port
+    )));
+    drop(rec);
+}
