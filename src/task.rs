@@ -7,6 +7,7 @@ use std::path::Path;
 use anyhow::Context;
 
 use crate::bed::{BedOrigin, load_or_prepare};
+use crate::output::run::RunOutputs;
 use crate::params::Params;
 use crate::plan::{Entry, Plan, PlanError};
 use crate::session::Session;
@@ -19,7 +20,7 @@ use crate::trade::RunCost;
 /// (`results.json`, the CSV tables, the figures) are written beside them.
 pub const CHECKPOINT: &str = "run.ckpt";
 pub const STATE: &str = "run.state";
-pub const COST: &str = "run.json";
+pub const COST: &str = crate::output::run::COST_FILE;
 pub const FAILED: &str = "failed.txt";
 
 /// Where a task stands.
@@ -90,6 +91,19 @@ pub fn mark_failed(plan: &Plan, entry: &Entry, message: &str) -> std::io::Result
     let dir = plan.task_dir(entry);
     std::fs::create_dir_all(&dir)?;
     crate::plan::write_atomically(&dir.join(FAILED), &format!("{message}\n"))
+}
+
+/// The outputs of a task, all in its folder and unrecorded; `resume` is the command that
+/// continues it.
+pub fn outputs(plan: &Plan, entry: &Entry, resume: String) -> RunOutputs {
+    let folder = plan.task_dir(entry);
+    RunOutputs {
+        recording: None,
+        checkpoint: folder.join(CHECKPOINT),
+        state: folder.join(STATE),
+        results: folder,
+        resume,
+    }
 }
 
 /// How a task's session began.

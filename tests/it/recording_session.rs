@@ -189,6 +189,22 @@ fn interactive_session_records_both_segments() {
     let (first, last) = (bo.first().unwrap().2, bo.last().unwrap().2);
     assert_eq!(first, 0.0);
     assert!(last > 1.0, "Bo after kc = 100: {last}");
+
+    // `quit` writes the outputs a run writes, beside the recording: the final state and
+    // the results folder with the last segment's parameters.
+    let results = dir.join("live.results");
+    for file in ["results.json", "run.json", "provenance.json", "params.toml"] {
+        assert!(results.join(file).is_file(), "{file} missing");
+    }
+    let cost: shearband::trade::RunCost =
+        serde_json::from_str(&std::fs::read_to_string(results.join("run.json")).unwrap()).unwrap();
+    assert_eq!(
+        (cost.kc, cost.steps),
+        (100.0, 2 * (0.01 / dt).round() as u64)
+    );
+    let state = shearband::snapshot::Snapshot::load(&dir.join("live.state")).unwrap();
+    assert_eq!(state.steps, cost.steps);
+    assert!(String::from_utf8_lossy(&output.stderr).contains("final state: "));
 }
 
 /// Starts a long run of the tiny scene and waits until its recording holds some frames.

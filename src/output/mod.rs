@@ -9,6 +9,13 @@
 //!
 //! [`existing`] finds which of a command's outputs already hold something; the command
 //! refuses them with [`OutputError::Exists`] unless it was given `--overwrite`.
+//!
+//! What a run writes is in [`run`] (its files and their names, the same for `run`,
+//! `interactive` and a plan's task) and [`results`] (the results folder of a run or an
+//! analysis).
+
+pub mod results;
+pub mod run;
 
 use std::ffi::OsString;
 use std::io::{self, Write};

@@ -1,0 +1,67 @@
+//! `shearband collect`: a plan's finished tasks tabulated against Table I; the unfinished
+//! and failed ones listed.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::bail;
+use shearband::collect::Collected;
+use shearband::plan::Plan;
+
+#[derive(clap::Args)]
+pub struct CollectArgs {
+    /// The plan's folder; several plans of the same setting (e.g. more seeds added as a
+    /// second plan) are tabulated together, the first plan's folder and command leading.
+    #[arg(required = true)]
+    dirs: Vec<PathBuf>,
+    /// Folder of the table, CSV and plots (default: the first plan's folder).
+    #[arg(long)]
+    report: Option<PathBuf>,
+}
+
+pub fn collect(a: CollectArgs) -> anyhow::Result<()> {
+    let dirs = &a.dirs;
+    let mut lead = Plan::load(&dirs[0])?;
+    let mut collected = shearband::collect::read(&lead);
+    // Further plans of the same setting join the first one's table.
+    for dir in &dirs[1..] {
+        let other = Plan::load(dir)?;
+        let c = shearband::collect::read(&other);
+        collected.finished.extend(c.finished);
+        collected.unfinished.extend(c.unfinished);
+        collected.failed.extend(c.failed);
+        lead.command = format!("{}; {}", lead.command, other.command);
+        lead.runs.extend(other.runs);
+    }
+    collect_plan(&lead, collected, a.report.as_deref().unwrap_or(&dirs[0]))
+}
+
+/// The report of a plan's finished tasks into `report`; the others listed; an error (exit
+/// 1) if any failed, after the report is written.
+pub fn collect_plan(plan: &Plan, c: Collected, report: &Path) -> anyhow::Result<()> {
+    for (e, m) in &c.finished {
+        eprintln!("{}", shearband::sweep::run_line(e.kc, m));
+    }
+    if c.finished.is_empty() {
+        eprintln!("no task of {} has finished yet", plan.dir.display());
+    } else {
+        let r = shearband::collect::write(plan, &c, report)?;
+        for t in &r.tables {
+            println!("{t}");
+        }
+        let files: Vec<String> = r.files.iter().map(|f| f.display().to_string()).collect();
+        println!("report: {}", files.join(", "));
+    }
+    for line in c.missing() {
+        eprintln!("{line}");
+    }
+    if !c.failed.is_empty() {
+        bail!(
+            "{} of the plan's {} tasks failed (listed above; their errors are in \
+             runs/<task>-<name>/{})",
+            c.failed.len(),
+            plan.runs.len(),
+            shearband::task::FAILED
+        );
+    }
+    Ok(())
+}
