@@ -206,6 +206,15 @@ pub struct InvalidField {
     pub allowed: String,
 }
 
+/// The refusal of `value` in `field`, saying what is allowed.
+fn fail(field: &'static str, value: f64, allowed: &str) -> Result<(), InvalidField> {
+    Err(InvalidField {
+        field,
+        value,
+        allowed: allowed.to_string(),
+    })
+}
+
 /// Why a preset could not be used.
 #[derive(Debug, thiserror::Error)]
 pub enum PresetError {
@@ -308,18 +317,21 @@ impl Params {
         toml::to_string(self).expect("parameters serialize as TOML")
     }
 
-    /// Checks every field against its physical range; the error names the field.
+    /// Checks every field against its physical range; the error names the field (the first
+    /// found, in the order below).
     pub fn validate(&self) -> Result<(), InvalidField> {
+        self.validate_signs()?;
+        self.validate_shapes()?;
+        self.validate_record()?;
+        self.validate_prepare()?;
+        self.validate_derived()
+    }
+
+    /// Values that must be positive, or non-negative; the skin.
+    fn validate_signs(&self) -> Result<(), InvalidField> {
         let m = &self.material;
         let p = &self.particles;
         let c = &self.cell;
-        let fail = |field, value, allowed: &str| {
-            Err(InvalidField {
-                field,
-                value,
-                allowed: allowed.to_string(),
-            })
-        };
         let positive: [(&'static str, f64); 10] = [
             ("material.k1", m.k1),
             ("material.kp", m.kp),
@@ -369,6 +381,14 @@ impl Params {
                 ),
             );
         }
+        Ok(())
+    }
+
+    /// The law's stiffnesses and plasticity, the size distribution and the cell's shape.
+    fn validate_shapes(&self) -> Result<(), InvalidField> {
+        let m = &self.material;
+        let p = &self.particles;
+        let c = &self.cell;
         if m.kp < m.k1 {
             return fail(
                 "material.kp",
@@ -409,6 +429,10 @@ impl Params {
                  neighbours must not overlap: 3·angle <= 360) or exactly 360 for the whole ring",
             );
         }
+        Ok(())
+    }
+
+    fn validate_record(&self) -> Result<(), InvalidField> {
         let r = &self.record;
         for (field, v) in [
             ("record.frames_per_second", r.frames_per_second),
@@ -455,6 +479,10 @@ impl Params {
         if r.force_every == 0 {
             return fail("record.force_every", 0.0, "must be >= 1");
         }
+        Ok(())
+    }
+
+    fn validate_prepare(&self) -> Result<(), InvalidField> {
         let pf = self.prepare.packing_fraction;
         if !(pf > 0.0 && pf < 0.75) {
             return fail(
@@ -471,6 +499,12 @@ impl Params {
         if !(gap.is_finite() && (0.0..=2.0).contains(&gap)) {
             return fail("prepare.glue_gap", gap, "must be in [0, 2] radii");
         }
+        Ok(())
+    }
+
+    /// What the particles' size and the law derive: the gap, the wedge, the time steps.
+    fn validate_derived(&self) -> Result<(), InvalidField> {
+        let c = &self.cell;
         let d = self.derived();
         let a_max = d.max_radius;
         if c.outer_radius - c.inner_radius < 6.0 * a_max {

@@ -322,32 +322,116 @@ pub fn analyze(
     } else {
         height
     };
-    let g = avg.grid;
     let fields = avg.fields();
     let d = 2.0 * mean_radius;
-    let bands = bands_per_height(&fields, &g, height, d);
+    let bands = bands_per_height(&fields, &avg.grid, height, d);
     let top = bands.last().copied();
+    let (mean_force_bottom, bond_number) = bottom_bond(&fields, law, mean_radius, d);
 
-    // Global Bond number: ⟨f⟩ of the contacts within two mean diameters of the bottom.
+    // Eqs. (6)-(7) over Table I's range for this Bo, unless a range is set.
+    let fit_range = options
+        .fit_range
+        .unwrap_or_else(|| table_one_fit_range(bond_number));
+    let shape = band_shape(&bands, height, split_radius, fit_range);
+
+    // Statistics inside the band, level by level, above the bottom layers.
+    let statistics: Vec<&BandAtHeight> = bands
+        .iter()
+        .filter(|b| options.wall_layers || b.z >= 2.0 * d)
+        .collect();
+    let band = BandStatistics {
+        avg,
+        fields: &fields,
+        law,
+        mean_radius,
+        a2_mean,
+        tail_from: options.tail_from,
+    };
+    let (band_levels, level_pdfs) = band.levels(&statistics);
+    let (headline, tail_starts) = tail_starts(&band_levels, &level_pdfs, height, options);
+    let band_pdfs = band.pooled(&statistics, height);
+    let printed = UngerPrinted {
+        height,
+        split: split_radius,
+    };
+    let consistent = UngerConsistent {
+        height,
+        split: split_radius,
+    };
+
+    Results {
+        schema_version: RESULTS_SCHEMA,
+        window: avg.window,
+        snapshots: avg.snapshots,
+        fill_height: height,
+        mean_diameter: d,
+        split_radius,
+        rs_minus_rc_top: top.map(|t| split_radius - t.rc),
+        top,
+        bands,
+        fit_range,
+        fit_range_from_bond_number: options.fit_range.is_none(),
+        top_shift_printed: shape
+            .beta_printed
+            .map(|(b, _)| split_radius - printed.value(height, &[b])),
+        top_shift_consistent: shape
+            .beta_consistent
+            .map(|(b, _)| split_radius - consistent.value(height, &[b])),
+        top_shift_fenistein: fenistein_top_shift(height, split_radius),
+        beta_printed: shape.beta_printed,
+        beta_consistent: shape.beta_consistent,
+        ries_width_top: shape.ries_width_top,
+        ries_gamma: shape.ries_gamma,
+        width_top_table_one: shape.width_top_table_one,
+        mean_force_bottom,
+        max_pull_off_force: law.max_pull_off_force(mean_radius),
+        bond_number,
+        band_levels,
+        tail_from: options.tail_from,
+        alpha_middle: headline.alpha,
+        f0_middle: headline.f0,
+        middle_levels: headline.levels,
+        tail_starts,
+        band_pdfs,
+        level_pdfs,
+    }
+}
+
+/// The global Bond number (eq. 4) from ⟨f⟩ of the contacts within two mean diameters of
+/// the bottom: (⟨f⟩, Bo).
+fn bottom_bond(fields: &[BinFields], law: &Law, mean_radius: f64, d: f64) -> (f64, f64) {
     let (mut fsum, mut fcount) = (0.0, 0.0);
-    for b in &fields {
+    for b in fields {
         if b.z < 2.0 * d {
             fsum += b.mean_force * b.contacts;
             fcount += b.contacts;
         }
     }
     let mean_force_bottom = if fcount > 0.0 { fsum / fcount } else { 0.0 };
-    let max_pull_off_force = law.max_pull_off_force(mean_radius);
     let bond_number = if mean_force_bottom > 0.0 {
         global_bond_number(law, mean_radius, mean_force_bottom)
     } else {
         0.0
     };
+    (mean_force_bottom, bond_number)
+}
 
-    // Eqs. (6)-(7) over Table I's range for this Bo, unless a range is set.
-    let fit_range = options
-        .fit_range
-        .unwrap_or_else(|| table_one_fit_range(bond_number));
+/// The band's shape over the fit range: Unger's β (eq. 6, both forms) and Ries' W_top and
+/// γ (eq. 7), with Table I's W_top.
+struct BandShape {
+    beta_printed: Option<Estimate>,
+    beta_consistent: Option<Estimate>,
+    ries_width_top: Option<Estimate>,
+    ries_gamma: Option<Estimate>,
+    width_top_table_one: Option<Estimate>,
+}
+
+fn band_shape(
+    bands: &[BandAtHeight],
+    height: f64,
+    split_radius: f64,
+    fit_range: (f64, f64),
+) -> BandShape {
     let in_range: Vec<&BandAtHeight> = bands
         .iter()
         .filter(|b| {
@@ -363,94 +447,151 @@ pub fn analyze(
         height,
         split: split_radius,
     };
-    let beta_printed = fit_beta(&printed, &in_range);
-    let beta_consistent = fit_beta(&consistent, &in_range);
     let ries = {
         let x: Vec<f64> = in_range.iter().map(|b| b.z / height).collect();
         let w: Vec<f64> = in_range.iter().map(|b| b.width).collect();
-        let w0 = top.map_or(0.01, |t| t.width);
+        let w0 = bands.last().map_or(0.01, |t| t.width);
         fit(&RiesWidth, &x, &w, None, &[w0, 0.5])
     };
     let ries_width_top = ries.as_ref().map(|f| (f.params[0], f.errors[0]));
-    let width_top_table_one = if fit_range.1 >= 1.0 {
-        ries_width_top
-    } else {
-        let saturated: Vec<&BandAtHeight> = bands
-            .iter()
-            .filter(|b| b.z / height >= fit_range.1 - 1e-9)
-            .collect();
-        let weights: Vec<f64> = saturated
-            .iter()
-            .map(|b| 1.0 / b.width_error.max(1e-6).powi(2))
-            .collect();
-        let wsum: f64 = weights.iter().sum();
-        (wsum > 0.0).then(|| {
-            let mean = saturated
-                .iter()
-                .zip(&weights)
-                .map(|(b, w)| b.width * w)
-                .sum::<f64>()
-                / wsum;
-            (mean, wsum.sqrt().recip())
-        })
-    };
+    BandShape {
+        beta_printed: fit_beta(&printed, &in_range),
+        beta_consistent: fit_beta(&consistent, &in_range),
+        ries_width_top,
+        ries_gamma: ries.as_ref().map(|f| (f.params[1], f.errors[1])),
+        width_top_table_one: if fit_range.1 >= 1.0 {
+            ries_width_top
+        } else {
+            saturated_width(bands, height, fit_range.1)
+        },
+    }
+}
 
-    // Statistics inside the band, level by level, above the bottom layers.
-    let delta_star = law.plastic_overlap(mean_radius);
-    let band_bins = |band: &BandAtHeight| -> Vec<usize> {
+/// W_top where the fit range ends below the surface: the error-weighted mean width of the
+/// heights from `from`·H up, where the band has saturated.
+fn saturated_width(bands: &[BandAtHeight], height: f64, from: f64) -> Option<Estimate> {
+    let saturated: Vec<&BandAtHeight> = bands
+        .iter()
+        .filter(|b| b.z / height >= from - 1e-9)
+        .collect();
+    let weights: Vec<f64> = saturated
+        .iter()
+        .map(|b| 1.0 / b.width_error.max(1e-6).powi(2))
+        .collect();
+    let wsum: f64 = weights.iter().sum();
+    (wsum > 0.0).then(|| {
+        let mean = saturated
+            .iter()
+            .zip(&weights)
+            .map(|(b, w)| b.width * w)
+            .sum::<f64>()
+            / wsum;
+        (mean, wsum.sqrt().recip())
+    })
+}
+
+/// What the contact statistics inside the band are computed from.
+struct BandStatistics<'a> {
+    avg: &'a FieldAverage,
+    fields: &'a [BinFields],
+    law: &'a Law,
+    mean_radius: f64,
+    a2_mean: f64,
+    tail_from: f64,
+}
+
+impl BandStatistics<'_> {
+    /// The bins of `band`'s row inside the band (|r − Rc| <= W) that saw contacts.
+    fn bins(&self, band: &BandAtHeight) -> Vec<usize> {
+        let g = &self.avg.grid;
         let iz = (band.z / g.size) as usize;
         (iz * g.nr..(iz + 1) * g.nr)
-            .filter(|&k| (fields[k].r - band.rc).abs() <= band.width && fields[k].contacts > 0.0)
+            .filter(|&k| {
+                (self.fields[k].r - band.rc).abs() <= band.width && self.fields[k].contacts > 0.0
+            })
             .collect()
-    };
-    let statistics: Vec<&BandAtHeight> = bands
-        .iter()
-        .filter(|b| options.wall_layers || b.z >= 2.0 * d)
-        .collect();
-    let hist = &avg.forces;
-    let mut level_pdfs = Vec::new();
-    let mut band_levels: Vec<PressureLevel> = statistics
-        .iter()
-        .map(|band| {
-            let iz = (band.z / g.size) as usize;
-            let keys = band_bins(band);
-            let bins: Vec<&BinFields> = keys.iter().map(|&k| &fields[k]).collect();
-            let mut l = level(band.z, &bins, a2_mean, delta_star, &g, iz);
-            let all = hist.distribution(&keys, Class::All);
-            let prime = |c: Class| {
-                let d = hist.distribution(&keys, c);
-                if d.contacts > 0.0 {
-                    d.mean_force - all.mean_force
-                } else {
-                    0.0
-                }
-            };
-            l.f_prime_compressive = prime(Class::Compressive);
-            l.f_prime_tensile = prime(Class::Tensile);
-            l.f_prime_neutral = prime(Class::Neutral);
-            if let Some(t) = tail_fit(&all, options.tail_from) {
-                l.alpha = Some(t.alpha);
-                l.f0 = Some(t.f0);
-            }
-            if l.mean_force > 0.0 {
-                l.local_bond_simulated = -all.most_attractive / l.mean_force;
-            }
-            level_pdfs.push(all);
-            l
-        })
-        .collect();
-    // Bo_l^a, eq. (A3): the pull-off force of a contact loaded to δmax = (p/p_max)·δmax^p,
-    // i.e. f_m = kc·(k2 − k1)/(k2 + kc)·δmax with k2 from eq. (A1).
-    let p_max = band_levels.iter().map(|l| l.pressure).fold(0.0, f64::max);
-    for l in &mut band_levels {
-        if p_max > 0.0 && l.mean_force > 0.0 && delta_star.is_finite() {
-            let load = (l.pressure / p_max).clamp(0.0, 1.0);
-            l.local_bond_analytic = law.pull_off_force(mean_radius, load) / l.mean_force;
-        }
     }
 
-    // The headline: per-level fits over the middle of the band, for each tail start.
-    let middle: Vec<usize> = band_levels
+    /// One pressure level per height of `statistics`, with its PDF of f*.
+    fn levels(&self, statistics: &[&BandAtHeight]) -> (Vec<PressureLevel>, Vec<Distribution>) {
+        let delta_star = self.law.plastic_overlap(self.mean_radius);
+        let hist = &self.avg.forces;
+        let mut level_pdfs = Vec::new();
+        let mut band_levels: Vec<PressureLevel> = statistics
+            .iter()
+            .map(|band| {
+                let g = &self.avg.grid;
+                let iz = (band.z / g.size) as usize;
+                let keys = self.bins(band);
+                let bins: Vec<&BinFields> = keys.iter().map(|&k| &self.fields[k]).collect();
+                let mut l = level(band.z, &bins, self.a2_mean, delta_star, g, iz);
+                let all = hist.distribution(&keys, Class::All);
+                let prime = |c: Class| {
+                    let d = hist.distribution(&keys, c);
+                    if d.contacts > 0.0 {
+                        d.mean_force - all.mean_force
+                    } else {
+                        0.0
+                    }
+                };
+                l.f_prime_compressive = prime(Class::Compressive);
+                l.f_prime_tensile = prime(Class::Tensile);
+                l.f_prime_neutral = prime(Class::Neutral);
+                if let Some(t) = tail_fit(&all, self.tail_from) {
+                    l.alpha = Some(t.alpha);
+                    l.f0 = Some(t.f0);
+                }
+                if l.mean_force > 0.0 {
+                    l.local_bond_simulated = -all.most_attractive / l.mean_force;
+                }
+                level_pdfs.push(all);
+                l
+            })
+            .collect();
+        // Bo_l^a, eq. (A3): the pull-off force of a contact loaded to δmax = (p/p_max)·δmax^p,
+        // i.e. f_m = kc·(k2 − k1)/(k2 + kc)·δmax with k2 from eq. (A1).
+        let p_max = band_levels.iter().map(|l| l.pressure).fold(0.0, f64::max);
+        for l in &mut band_levels {
+            if p_max > 0.0 && l.mean_force > 0.0 && delta_star.is_finite() {
+                let load = (l.pressure / p_max).clamp(0.0, 1.0);
+                l.local_bond_analytic =
+                    self.law.pull_off_force(self.mean_radius, load) / l.mean_force;
+            }
+        }
+        (band_levels, level_pdfs)
+    }
+
+    /// Pooled PDFs of the band-statistics levels below H/2 (secondary).
+    fn pooled(&self, statistics: &[&BandAtHeight], height: f64) -> BandPdfs {
+        let hist = &self.avg.forces;
+        let deep: Vec<usize> = statistics
+            .iter()
+            .filter(|b| b.z < 0.5 * height)
+            .flat_map(|b| self.bins(b))
+            .collect();
+        let all = hist.distribution(&deep, Class::All);
+        let tail = tail_fit(&all, self.tail_from);
+        BandPdfs {
+            compressive: hist.distribution(&deep, Class::Compressive),
+            tensile: hist.distribution(&deep, Class::Tensile),
+            neutral: hist.distribution(&deep, Class::Neutral),
+            alpha: tail.map(|t| t.alpha),
+            f0: tail.map(|t| t.f0),
+            tail_log_norm: tail.map(|t| t.log_norm),
+            all,
+        }
+    }
+}
+
+/// The headline: per-level fits over the middle of the band, for the analysis' tail start
+/// and for each of [`TAIL_STARTS`].
+fn tail_starts(
+    levels: &[PressureLevel],
+    pdfs: &[Distribution],
+    height: f64,
+    options: AnalysisOptions,
+) -> (TailStart, Vec<TailStart>) {
+    let middle: Vec<usize> = levels
         .iter()
         .enumerate()
         .filter(|(_, l)| {
@@ -462,7 +603,7 @@ pub fn analyze(
     let tail_start = |from: f64| {
         let fits: Vec<_> = middle
             .iter()
-            .filter_map(|&k| tail_fit(&level_pdfs[k], from))
+            .filter_map(|&k| tail_fit(&pdfs[k], from))
             .collect();
         let alphas: Vec<f64> = fits.iter().map(|f| f.alpha.0).collect();
         let f0s: Vec<f64> = fits.iter().map(|f| f.f0.0).collect();
@@ -474,59 +615,10 @@ pub fn analyze(
         }
     };
     let headline = tail_start(options.tail_from);
-    let tail_starts = TAIL_STARTS.iter().map(|&f| tail_start(f)).collect();
-
-    // Pooled PDFs of the band-statistics levels below H/2 (secondary).
-    let deep: Vec<usize> = statistics
-        .iter()
-        .filter(|b| b.z < 0.5 * height)
-        .flat_map(|b| band_bins(b))
-        .collect();
-    let all = hist.distribution(&deep, Class::All);
-    let tail = tail_fit(&all, options.tail_from);
-    let band_pdfs = BandPdfs {
-        compressive: hist.distribution(&deep, Class::Compressive),
-        tensile: hist.distribution(&deep, Class::Tensile),
-        neutral: hist.distribution(&deep, Class::Neutral),
-        alpha: tail.map(|t| t.alpha),
-        f0: tail.map(|t| t.f0),
-        tail_log_norm: tail.map(|t| t.log_norm),
-        all,
-    };
-
-    Results {
-        schema_version: RESULTS_SCHEMA,
-        window: avg.window,
-        snapshots: avg.snapshots,
-        fill_height: height,
-        mean_diameter: d,
-        split_radius,
-        rs_minus_rc_top: top.map(|t| split_radius - t.rc),
-        top,
-        bands,
-        fit_range,
-        fit_range_from_bond_number: options.fit_range.is_none(),
-        top_shift_printed: beta_printed.map(|(b, _)| split_radius - printed.value(height, &[b])),
-        top_shift_consistent: beta_consistent
-            .map(|(b, _)| split_radius - consistent.value(height, &[b])),
-        top_shift_fenistein: fenistein_top_shift(height, split_radius),
-        beta_printed,
-        beta_consistent,
-        ries_width_top,
-        ries_gamma: ries.as_ref().map(|f| (f.params[1], f.errors[1])),
-        width_top_table_one,
-        mean_force_bottom,
-        max_pull_off_force,
-        bond_number,
-        band_levels,
-        tail_from: options.tail_from,
-        alpha_middle: headline.alpha,
-        f0_middle: headline.f0,
-        middle_levels: headline.levels,
-        tail_starts,
-        band_pdfs,
-        level_pdfs,
-    }
+    (
+        headline,
+        TAIL_STARTS.iter().map(|&f| tail_start(f)).collect(),
+    )
 }
 
 /// Contact-weighted averages over some bins of one row.
