@@ -216,9 +216,14 @@ fn omega_profiles(root: &Area, res: &Results, fields: &[BinFields]) -> anyhow::R
 /// Fig. 7: band centre Rc(z) with eq. (6) and width W(z) with eq. (7), side by side.
 fn band_shape(root: &Area, res: &Results) -> anyhow::Result<()> {
     let panels = root.split_evenly((1, 2));
+    band_centre(&panels[0], res)?;
+    band_width(&panels[1], res)
+}
+
+/// Fig. 7's left panel: Rc(z) with both forms of eq. (6).
+fn band_centre(area: &Area, res: &Results) -> anyhow::Result<()> {
     let h = res.fill_height;
     let zs: Vec<f64> = res.bands.iter().map(|b| b.z / h).collect();
-
     let (x0, x1) = span(
         res.bands
             .iter()
@@ -227,7 +232,7 @@ fn band_shape(root: &Area, res: &Results) -> anyhow::Result<()> {
             .map(|v| v * 1e3),
         (0.0, 1.0),
     );
-    let mut left = ChartBuilder::on(&panels[0])
+    let mut left = ChartBuilder::on(area)
         .caption("band centre, eq. (6)", (FONT, 20))
         .margin(12)
         .x_label_area_size(45)
@@ -284,8 +289,13 @@ fn band_shape(root: &Area, res: &Results) -> anyhow::Result<()> {
             .label(format!("eq. (6) {name}, β = {beta:.2} ± {err:.2}"))
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color));
     }
-    legend!(left)?;
+    legend!(left)
+}
 
+/// Fig. 7's right panel: W(z) with eq. (7).
+fn band_width(area: &Area, res: &Results) -> anyhow::Result<()> {
+    let zs: Vec<f64> = res.bands.iter().map(|b| b.z / res.fill_height).collect();
+    let blue = PALETTE[0];
     let (_, w1) = span(
         res.bands
             .iter()
@@ -294,7 +304,7 @@ fn band_shape(root: &Area, res: &Results) -> anyhow::Result<()> {
             .map(|v| v * 1e3),
         (0.0, 1.0),
     );
-    let mut right = ChartBuilder::on(&panels[1])
+    let mut right = ChartBuilder::on(area)
         .caption("band width, eq. (7)", (FONT, 20))
         .margin(12)
         .x_label_area_size(45)

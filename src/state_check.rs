@@ -321,7 +321,16 @@ fn close(a: f64, b: f64) -> bool {
 /// Sizes against the cell, one density, positions inside the cell, the skin, the time step
 /// against the stiffness, the walls' histories against the law.
 fn bulk(s: &Snapshot, shape: &Shape, f: &mut Findings) {
-    let (p, c) = (&s.particles, &s.cell);
+    sizes(s, shape, f);
+    one_step_reach(s, f);
+    one_density(&s.particles, f);
+    positions(s, shape, f);
+    time_step(s, f);
+}
+
+/// The gap against the particles' sizes, and the skin.
+fn sizes(s: &Snapshot, shape: &Shape, f: &mut Findings) {
+    let c = &s.cell;
     let gap = c.outer_radius - c.inner_radius;
     f.require(6.0 * shape.a_max <= gap * (1.0 + TOLERANCE), || {
         format!(
@@ -343,9 +352,13 @@ fn bulk(s: &Snapshot, shape: &Shape, f: &mut Findings) {
             s.skin, shape.a_max
         )
     });
-    // Nothing may cross its own radius in one step: not by its velocity or spin, nor by
-    // what its force or torque add to them in the next kick (a run that did so would be
-    // unstable already, and the state's next step would throw it out of the cell).
+}
+
+/// Nothing may cross its own radius in one step: not by its velocity or spin, nor by what
+/// its force or torque add to them in the next kick (a run that did so would be unstable
+/// already, and the state's next step would throw it out of the cell).
+fn one_step_reach(s: &Snapshot, f: &mut Findings) {
+    let p = &s.particles;
     if s.dt.is_finite() && s.dt > 0.0 {
         let dt = s.dt;
         for k in 0..p.len() {
@@ -367,6 +380,9 @@ fn bulk(s: &Snapshot, shape: &Shape, f: &mut Findings) {
             }
         }
     }
+}
+
+fn one_density(p: &Particles, f: &mut Findings) {
     let rho = density(p, 0);
     for k in 0..p.len() {
         let r = density(p, k);
@@ -374,6 +390,13 @@ fn bulk(s: &Snapshot, shape: &Shape, f: &mut Findings) {
             format!("particle {k} has density {r:.6e} kg/m³, particle 0 {rho:.6e}: one material")
         });
     }
+}
+
+/// Every centre inside the cell (walls, bottom, and the height the particles could span);
+/// every wall history within its law's cap.
+fn positions(s: &Snapshot, shape: &Shape, f: &mut Findings) {
+    let (p, c) = (&s.particles, &s.cell);
+    let gap = c.outer_radius - c.inner_radius;
     let d = shape.mean_diameter;
     let ceiling = d * d * (BINS_PER_PARTICLE * p.len() as f64 + EXTRA_BINS) / gap;
     for k in 0..p.len() {
@@ -406,6 +429,11 @@ fn bulk(s: &Snapshot, shape: &Shape, f: &mut Findings) {
             });
         }
     }
+}
+
+/// The time step within the stability limit of the law and the lightest particle.
+fn time_step(s: &Snapshot, f: &mut Findings) {
+    let p = &s.particles;
     let m_min = p.mass.iter().copied().fold(f64::INFINITY, f64::min);
     let limit = s.law.stability_limit(m_min);
     f.require(s.dt <= limit * (1.0 + TOLERANCE), || {
