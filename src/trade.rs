@@ -129,7 +129,7 @@ pub fn run_setting(
         .arg("--no-record")
         .arg("--results")
         .arg(&results_dir)
-        // The caller chose to run this setting (again): `check_runs` in main.rs.
+        // The caller chose to run this setting (again): the refusal before the first run in `cli/trade.rs`.
         .arg("--overwrite")
         .arg("--set")
         .arg(format!("name=trade-{}", setting.slug()));
