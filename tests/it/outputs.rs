@@ -140,3 +140,49 @@ fn named_outputs_that_exist_are_refused_and_default_ones_replaced() {
     session.apply(Control::Save(dir.join("new.state"))).unwrap();
     assert!(Snapshot::load(&dir.join("new.state")).is_ok());
 }
+
+/// A session finished in process goes through the path `run` and `interactive` take: the
+/// results folder, the final state (whose hash is the one reported) and the cost, written
+/// last.
+#[test]
+fn a_finished_session_writes_the_outputs_of_a_run() {
+    use shearband::output::run::RunOutputs;
+    let params = scene::tiny_params();
+    let dir = scene::scratch("session-outputs");
+    let (bed, _) = shearband::prepare::prepare_bed(&params);
+    let mut session = Session::new(params.clone(), bed, None, None);
+    assert!(session.run_for(params.drive.duration).unwrap());
+    let outputs = RunOutputs {
+        recording: None,
+        checkpoint: dir.join("run.ckpt"),
+        state: dir.join("run.state"),
+        results: dir.join("results"),
+        resume: String::new(),
+    };
+    let finished = outputs.write(session).unwrap();
+    let (_, written) = finished
+        .results
+        .as_ref()
+        .expect("the averaging window began");
+    assert!(written.figures.is_ok());
+    for file in [
+        "results.json",
+        "fields.csv",
+        "run.json",
+        "provenance.json",
+        "params.toml",
+    ] {
+        assert!(outputs.results.join(file).is_file(), "{file} missing");
+    }
+    let state = Snapshot::load(&outputs.state).unwrap();
+    assert_eq!(state.state_hash(), finished.state_hash);
+    let cost: shearband::trade::RunCost =
+        serde_json::from_str(&std::fs::read_to_string(outputs.results.join("run.json")).unwrap())
+            .unwrap();
+    assert_eq!(cost.steps, finished.summary.steps);
+    assert_eq!(cost.steps, state.steps);
+    assert!(
+        !outputs.checkpoint.exists(),
+        "a session without checkpoints writes none"
+    );
+}
