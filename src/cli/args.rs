@@ -5,7 +5,7 @@ use std::path::PathBuf;
 
 use shearband::output::run::{Naming, Recording};
 use shearband::params::Params;
-use shearband::recording::Sink;
+use shearband::recording::{Sink, WebSink};
 
 /// A preset and the values the command line overrides in it.
 #[derive(clap::Args, Clone)]
@@ -61,8 +61,30 @@ pub struct SinkArgs {
     /// Spawn a Rerun viewer (must be installed) and stream to it.
     #[arg(long, conflicts_with = "connect")]
     pub spawn: bool,
-    /// Record nothing (no .rrd, no viewer).
+    /// Serve Rerun's web viewer (shipped in this binary) and the live stream: open the
+    /// printed URL in a browser. Serving goes on after the run until Ctrl-C.
     #[arg(long, conflicts_with_all = ["connect", "spawn"])]
+    pub web: bool,
+    /// Address the web viewer binds (0.0.0.0 opens it to a lecture hall's network).
+    #[arg(
+        long,
+        value_name = "ADDR",
+        default_value = "127.0.0.1",
+        requires = "web"
+    )]
+    pub web_bind: String,
+    /// Port of the web viewer's page.
+    #[arg(long, default_value_t = 9090, requires = "web")]
+    pub web_port: u16,
+    /// Port of the web viewer's gRPC stream.
+    #[arg(long, default_value_t = 9876, requires = "web")]
+    pub grpc_port: u16,
+    /// With --connect, --spawn or --web: stream only, save no .rrd (by default a live run
+    /// also saves `recordings/<preset>-kc<kc>-live.rrd`, or --out).
+    #[arg(long)]
+    pub no_save: bool,
+    /// Record nothing (no .rrd, no viewer).
+    #[arg(long, conflicts_with_all = ["connect", "spawn", "web"])]
     pub no_record: bool,
     /// Restrict the force network to the height slab zmin,zmax \[m\] (as the paper's Fig. 8).
     #[arg(long, value_parser = parse_slab, allow_hyphen_values = true)]
@@ -73,21 +95,37 @@ impl SinkArgs {
     pub fn recording(&self) -> Recording {
         if self.no_record {
             Recording::Off
-        } else if self.spawn || self.connect.is_some() {
-            Recording::Live
+        } else if self.live().is_some() {
+            Recording::Live {
+                saved: !self.no_save,
+            }
         } else {
             Recording::File
         }
     }
 
-    /// The recorder's sink, given the recording file of a run that records to one.
-    pub fn sink(&self, file: Option<&PathBuf>) -> Option<Sink> {
-        match (file, &self.connect) {
-            (Some(path), _) => Some(Sink::File(path.clone())),
-            _ if self.spawn => Some(Sink::Spawn),
-            (None, Some(url)) => Some(Sink::Connect((!url.is_empty()).then(|| url.clone()))),
-            (None, None) => None,
+    /// The live viewer asked for, if any.
+    fn live(&self) -> Option<Sink> {
+        if self.spawn {
+            Some(Sink::Spawn)
+        } else if self.web {
+            Some(Sink::Web(WebSink {
+                bind: self.web_bind.clone(),
+                web_port: self.web_port,
+                grpc_port: self.grpc_port,
+            }))
+        } else {
+            self.connect
+                .as_ref()
+                .map(|url| Sink::Connect((!url.is_empty()).then(|| url.clone())))
         }
+    }
+
+    /// The recorder's sinks: the recording file of a run that saves one, and the live
+    /// viewer; none for a run that records nothing.
+    pub fn sinks(&self, file: Option<&PathBuf>) -> Vec<Sink> {
+        let file = file.map(|path| Sink::File(path.clone()));
+        file.into_iter().chain(self.live()).collect()
     }
 }
 

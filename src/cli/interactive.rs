@@ -7,7 +7,8 @@ use shearband::session::Control;
 
 use super::args::RunArgs;
 use super::open::open_session;
-use super::run::{say_files, say_results};
+use super::run::{say_files, say_results, serve_until_stopped};
+use super::signals::Stop;
 
 pub fn interactive(args: &RunArgs) -> anyhow::Result<()> {
     if args.plan.is_some() {
@@ -40,5 +41,6 @@ pub fn interactive(args: &RunArgs) -> anyhow::Result<()> {
         s.simulated_time, s.frames_sent, s.frames_skipped
     );
     say_files(&finished, &outputs);
+    serve_until_stopped(&Stop::on_signals()?);
     Ok(())
 }

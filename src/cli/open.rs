@@ -6,7 +6,7 @@ use anyhow::bail;
 use shearband::bed::{BedOrigin, load_or_prepare};
 use shearband::output::run::RunOutputs;
 use shearband::params::Params;
-use shearband::recording::Recorder;
+use shearband::recording::{Recorder, Sink};
 use shearband::session::Session;
 use shearband::simulation::Simulation;
 use shearband::snapshot::Snapshot;
@@ -40,11 +40,20 @@ pub fn open_session(args: &RunArgs, checkpoints: bool) -> anyhow::Result<(Sessio
         Some(_) => None,
         None => Some(settled_bed(&params, args)?),
     };
-    let recorder = args
-        .sinks
-        .sink(outputs.recording.as_ref())
-        .map(|s| Recorder::start(s, "shearband"))
-        .transpose()?;
+    let sinks = args.sinks.sinks(outputs.recording.as_ref());
+    let recorder = if sinks.is_empty() {
+        None
+    } else {
+        let web = sinks.iter().find_map(|s| match s {
+            Sink::Web(w) => Some(w.url()),
+            _ => None,
+        });
+        let recorder = Recorder::start_all(sinks, "shearband")?;
+        if let Some(url) = web {
+            eprintln!("web viewer: open {url}");
+        }
+        Some(recorder)
+    };
     let slab = args.sinks.force_slab;
     let session = match (bed, checkpoint) {
         (Some(sim), _) => Session::new(params, sim, recorder, slab),

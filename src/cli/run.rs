@@ -100,7 +100,20 @@ fn shear(session: Session, out: &RunOutputs) -> anyhow::Result<()> {
             .map_or("n/a".into(), |i| format!("{i:.2e}"))
     );
     say_files(&finished, out);
+    serve_until_stopped(&stop);
     Ok(())
+}
+
+/// Waits for Ctrl-C (or SIGTERM) while a web viewer still serves the finished run.
+pub fn serve_until_stopped(stop: &Stop) {
+    if !shearband::recording::serving_web() {
+        return;
+    }
+    eprintln!("the run is over; the web viewer goes on serving it: Ctrl-C to stop");
+    while !stop.stopped() {
+        std::thread::sleep(std::time::Duration::from_millis(100));
+    }
+    shearband::recording::stop_serving();
 }
 
 /// Runs to step `target` in chunks, showing progress; returns the step where the stop flag

@@ -22,8 +22,9 @@ pub const COST_FILE: &str = "run.json";
 pub enum Recording {
     /// A `.rrd` file.
     File,
-    /// A viewer, spawned or connected to.
-    Live,
+    /// A viewer (spawned, connected to or served from this process), and a `.rrd` file of
+    /// the same stream unless `saved` is false.
+    Live { saved: bool },
     /// Nowhere (`--no-record`).
     Off,
 }
@@ -82,12 +83,21 @@ impl RunOutputs {
     /// checkpoint a resumed run continues.
     pub fn named(naming: &Naming, params: &Params, resumed_at: Option<f64>) -> Self {
         let stem = stem(params);
-        let recording = (naming.recording == Recording::File).then(|| {
-            naming
-                .out
-                .clone()
-                .unwrap_or_else(|| default_recording(&stem, resumed_at))
-        });
+        let recording = match naming.recording {
+            Recording::File => Some(
+                naming
+                    .out
+                    .clone()
+                    .unwrap_or_else(|| default_recording(&stem, resumed_at)),
+            ),
+            Recording::Live { saved: true } => Some(
+                naming
+                    .out
+                    .clone()
+                    .unwrap_or_else(|| default_recording(&format!("{stem}-live"), resumed_at)),
+            ),
+            Recording::Live { saved: false } | Recording::Off => None,
+        };
         let sibling = |extension: &str| match &recording {
             Some(f) => f.with_extension(extension),
             None => PathBuf::from(format!(

@@ -7,8 +7,8 @@ pub mod log;
 pub mod style;
 
 use std::path::PathBuf;
-use std::sync::Arc;
 use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::{Arc, Mutex};
 use std::thread::JoinHandle;
 
 use crossbeam_channel::{Sender, TrySendError, bounded};
@@ -95,9 +95,23 @@ pub struct Recorder {
     handle: Option<JoinHandle<anyhow::Result<rerun::RecordingStream>>>,
     skipped: Arc<AtomicU64>,
     sent: u64,
-    /// The stream after [`Recorder::finish`], kept while a served web viewer shows it.
-    serving: Option<rerun::RecordingStream>,
     web: bool,
+}
+
+/// Streams whose web viewer goes on serving them after their recorder has finished: the
+/// servers belong to the process, which ends them (or [`stop_serving`] does).
+static SERVED: Mutex<Vec<rerun::RecordingStream>> = Mutex::new(Vec::new());
+
+/// Whether a finished recording is still served to web viewers.
+pub fn serving_web() -> bool {
+    SERVED.lock().is_ok_and(|s| !s.is_empty())
+}
+
+/// Stops serving finished recordings to web viewers.
+pub fn stop_serving() {
+    if let Ok(mut s) = SERVED.lock() {
+        s.clear();
+    }
 }
 
 /// Frames that may wait in the channel before new ones are skipped.
@@ -143,7 +157,6 @@ impl Recorder {
             handle: Some(handle),
             skipped: Arc::new(AtomicU64::new(0)),
             sent: 0,
-            serving: None,
             web,
         })
     }
@@ -182,7 +195,7 @@ impl Recorder {
     }
 
     /// Closes the channel, waits for everything to be written and flushed. A served web
-    /// viewer keeps serving the recording until the recorder is dropped.
+    /// viewer goes on serving the recording ([`serving_web`]).
     pub fn finish(&mut self) -> anyhow::Result<()> {
         self.sender.take();
         match self.handle.take() {
@@ -190,8 +203,10 @@ impl Recorder {
                 let rec = h
                     .join()
                     .map_err(|_| anyhow::anyhow!("the recorder thread panicked"))??;
-                if self.web {
-                    self.serving = Some(rec);
+                if self.web
+                    && let Ok(mut served) = SERVED.lock()
+                {
+                    served.push(rec);
                 }
                 Ok(())
             }
@@ -199,7 +214,7 @@ impl Recorder {
         }
     }
 
-    /// Whether the recording is served to web viewers (until the recorder is dropped).
+    /// Whether the recording is served to web viewers.
     pub fn serves_web(&self) -> bool {
         self.web
     }

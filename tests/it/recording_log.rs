@@ -626,34 +626,12 @@ fn results_carry_tables_bars_and_the_figures() {
     }
 }
 
-/// A port nothing listens on now.
-fn free_port() -> u16 {
-    std::net::TcpListener::bind("127.0.0.1:0")
-        .unwrap()
-        .local_addr()
-        .unwrap()
-        .port()
-}
-
-/// A whole HTTP/1.1 response to `GET path` from 127.0.0.1:`port`.
-fn http_get(port: u16, path: &str) -> Vec<u8> {
-    use std::io::{Read, Write};
-    let mut s = std::net::TcpStream::connect(("127.0.0.1", port)).unwrap();
-    write!(
-        s,
-        "GET {path} HTTP/1.1\r\nHost: 127.0.0.1:{port}\r\nConnection: close\r\n\r\n"
-    )
-    .unwrap();
-    let mut out = Vec::new();
-    s.read_to_end(&mut out).unwrap();
-    out
-}
-
 /// `Sink::Web` beside `Sink::File`: the page and the viewer's wasm are served over HTTP
 /// from this process while frames are logged and after the run, the stream's port accepts
 /// connections, and the file holds every frame.
 #[test]
 fn the_web_viewer_is_served_beside_the_saved_recording() {
+    use crate::common::http::{free_port, http_get};
     use shearband::recording::WebSink;
     let web = WebSink {
         bind: "127.0.0.1".into(),
@@ -695,7 +673,9 @@ fn the_web_viewer_is_served_beside_the_saved_recording() {
     );
     shearband::recording::reachable("127.0.0.1", web.grpc_port).unwrap();
     rec.finish().unwrap();
-    // The run is over; the page is still served until the recorder is dropped.
+    drop(rec);
+    // The run is over; the page is still served, until told to stop.
+    assert!(shearband::recording::serving_web());
     assert!(http_get(web.web_port, "/").starts_with(b"HTTP/1.1 200"));
     let rrd = read_rrd(&path).unwrap();
     assert!(rrd.complete(), "{:?}", rrd.error);
@@ -704,5 +684,4 @@ fn the_web_viewer_is_served_beside_the_saved_recording() {
         ":{}/?url=rerun%2Bhttp://127.0.0.1:{}/proxy",
         web.web_port, web.grpc_port
     )));
-    drop(rec);
 }

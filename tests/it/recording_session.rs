@@ -369,3 +369,73 @@ fn an_unrecorded_run_leaves_the_recorded_runs_outputs_alone() {
     assert!(file("-unrecorded.results/run.json").exists());
     assert!(!file("-unrecorded.rrd").exists());
 }
+
+/// `run --web`: the page is served while the tiny run shears, the same stream is saved to
+/// `<preset>-kc<kc>-live.rrd`, and after the run the viewer goes on serving it until Ctrl-C,
+/// which then ends the process normally.
+#[test]
+fn a_web_run_serves_the_viewer_saves_the_stream_and_serves_on_until_ctrl_c() {
+    use crate::common::http::{free_port, http_get};
+    use std::io::BufRead;
+    let mut params = scene::tiny_params();
+    params.drive.duration = 0.05;
+    let dir = scene::scratch("web-run");
+    let preset = scene::write_preset(&params, &dir);
+    let (web_port, grpc_port) = (free_port(), free_port());
+    let mut child = Command::new(env!("CARGO_BIN_EXE_shearband"))
+        .args(["run", "--preset", preset.to_str().unwrap(), "--web"])
+        .args(["--web-port", &web_port.to_string()])
+        .args(["--grpc-port", &grpc_port.to_string()])
+        .current_dir(&dir)
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let (tx, rx) = std::sync::mpsc::channel();
+    let stderr = child.stderr.take().unwrap();
+    std::thread::spawn(move || {
+        for line in std::io::BufReader::new(stderr)
+            .lines()
+            .map_while(Result::ok)
+        {
+            let _ = tx.send(line);
+        }
+    });
+    let mut log = Vec::new();
+    let mut wait_for = |what: &str| {
+        let t0 = Instant::now();
+        while t0.elapsed() < Duration::from_secs(300) {
+            if let Ok(line) = rx.recv_timeout(Duration::from_millis(200)) {
+                let hit = line.contains(what);
+                log.push(line);
+                if hit {
+                    return log.join("\n");
+                }
+            }
+        }
+        panic!("no line with {what:?} in:\n{}", log.join("\n"));
+    };
+    let opened = wait_for("web viewer: open");
+    assert!(
+        opened.contains(&format!(
+            "http://127.0.0.1:{web_port}/?url=rerun%2Bhttp://127.0.0.1:{grpc_port}/proxy"
+        )),
+        "{opened}"
+    );
+    assert!(http_get(web_port, "/").starts_with(b"HTTP/1.1 200"));
+    wait_for("goes on serving it");
+    let page = http_get(web_port, "/");
+    assert!(page.starts_with(b"HTTP/1.1 200"), "served after the run");
+    let saved = dir.join(format!(
+        "recordings/{}-kc{}-live.rrd",
+        params.name, params.material.kc
+    ));
+    let rrd = read_rrd(&saved).unwrap();
+    assert!(rrd.complete(), "{:?}", rrd.error);
+    assert!(
+        rrd.entity("particles").temporal().count() > 0,
+        "frames saved"
+    );
+    signal(&child, "-INT");
+    let status = child.wait().unwrap();
+    assert!(status.success(), "{status}");
+}
