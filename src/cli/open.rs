@@ -6,10 +6,10 @@ use anyhow::bail;
 use shearband::bed::{BedOrigin, load_or_prepare};
 use shearband::output::run::RunOutputs;
 use shearband::params::Params;
-use shearband::recording::{Recorder, Sink};
+use shearband::recording::{Identity, Recorder, Sink};
 use shearband::session::Session;
 use shearband::simulation::Simulation;
-use shearband::snapshot::Snapshot;
+use shearband::snapshot::{Snapshot, fnv1a};
 
 use super::args::RunArgs;
 use super::progress::{settling_bar, show_settling};
@@ -48,7 +48,7 @@ pub fn open_session(args: &RunArgs, checkpoints: bool) -> anyhow::Result<(Sessio
             Sink::Web(w) => Some(w.url()),
             _ => None,
         });
-        let recorder = Recorder::start_all(sinks, "shearband")?;
+        let recorder = Recorder::start_all(sinks, "shearband", Some(&identity(&params)))?;
         if let Some(url) = web {
             eprintln!("web viewer: open {url}");
         }
@@ -61,6 +61,42 @@ pub fn open_session(args: &RunArgs, checkpoints: bool) -> anyhow::Result<(Sessio
         (None, None) => unreachable!("either a bed or a checkpoint"),
     };
     Ok((session, outputs))
+}
+
+/// The recording's name (preset, kc, Ω, seed), an id that the run's resumed parts share
+/// (their parameters, the duration aside, are the run's), and the parameters and the
+/// tool's version as properties.
+fn identity(params: &Params) -> Identity {
+    let name = format!(
+        "{} kc={} N/m omega={} rev/s seed {}",
+        params.name, params.material.kc, params.drive.omega, params.seed
+    );
+    let mut key = params.clone();
+    key.drive.duration = 0.0;
+    let id = format!(
+        "{}-kc{}-omega{}-seed{}-{:016x}",
+        params.name,
+        params.material.kc,
+        params.drive.omega,
+        params.seed,
+        fnv1a(key.to_toml().as_bytes())
+    );
+    let p = shearband::provenance::Provenance::now(0.0);
+    let version = format!(
+        "{} {} (commit {}, Rerun SDK {})",
+        p.tool,
+        p.version,
+        p.git_commit.as_deref().unwrap_or("unknown"),
+        p.rerun_sdk
+    );
+    Identity {
+        name,
+        id,
+        properties: vec![
+            ("parameters".into(), params.to_toml()),
+            ("version".into(), version),
+        ],
+    }
 }
 
 /// The checkpoint at `path`, its duration replaced by `duration` if given.

@@ -111,10 +111,17 @@ const FIGURE_TABS: [(&str, &str); 5] = [
 ];
 
 /// Opens the recording stream on `sink`, with the default layout and the static series styles.
-pub fn open(sinks: &[Sink], app_id: &str) -> anyhow::Result<RecordingStream> {
+pub fn open(
+    sinks: &[Sink],
+    app_id: &str,
+    identity: Option<&super::Identity>,
+) -> anyhow::Result<RecordingStream> {
     let app_id = rerun::ApplicationId::try_from(app_id.to_owned())
         .map_err(|e| anyhow::anyhow!("invalid Rerun application id {app_id:?}: {e}"))?;
-    let builder = RecordingStreamBuilder::new(app_id).with_default_blueprint(blueprint());
+    let mut builder = RecordingStreamBuilder::new(app_id).with_default_blueprint(blueprint());
+    if let Some(identity) = identity {
+        builder = builder.recording_id(identity.id.clone());
+    }
     let mut opened: Vec<Box<dyn rerun::sink::LogSink>> = Vec::with_capacity(sinks.len());
     for sink in sinks {
         opened.push(open_sink(sink)?);
@@ -122,6 +129,13 @@ pub fn open(sinks: &[Sink], app_id: &str) -> anyhow::Result<RecordingStream> {
     let rec = builder
         .set_sinks(opened)
         .context("cannot start the Rerun recording stream")?;
+    if let Some(identity) = identity {
+        // An explicit id sends no default properties: the name and the rest go here.
+        rec.send_recording_name(identity.name.clone())?;
+        for (name, text) in &identity.properties {
+            rec.send_property(name.as_str(), &TextDocument::new(text.as_str()))?;
+        }
+    }
     rec.log_static("/", &ViewCoordinates::RIGHT_HAND_Z_UP())?;
     for (path, name) in STATS_SERIES {
         rec.log_static(path, &SeriesLines::new().with_names([name]))?;

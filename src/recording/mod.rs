@@ -72,6 +72,17 @@ pub fn reachable(host: &str, port: u16) -> std::io::Result<()> {
     Err(last)
 }
 
+/// How a recording is known in the viewer: a name that tells the runs of a sweep apart, an
+/// id that a resumed run shares with the run it continues (so that their files open as one
+/// recording), and properties (the parameters, the tool's version).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Identity {
+    pub name: String,
+    pub id: String,
+    /// (name, text) pairs, shown with the recording's properties.
+    pub properties: Vec<(String, String)>,
+}
+
 /// Messages to the recorder thread, in order.
 #[derive(Debug)]
 pub enum Message {
@@ -120,14 +131,18 @@ pub const CHANNEL_CAPACITY: usize = 8;
 impl Recorder {
     /// Opens the sink and starts the recorder thread.
     pub fn start(sink: Sink, app_id: &str) -> anyhow::Result<Self> {
-        Self::start_all(vec![sink], app_id)
+        Self::start_all(vec![sink], app_id, None)
     }
 
     /// Opens every sink (a file and a live viewer at once, say) and starts the recorder
     /// thread, which sends each message to all of them.
-    pub fn start_all(sinks: Vec<Sink>, app_id: &str) -> anyhow::Result<Self> {
+    pub fn start_all(
+        sinks: Vec<Sink>,
+        app_id: &str,
+        identity: Option<&Identity>,
+    ) -> anyhow::Result<Self> {
         let web = sinks.iter().any(|s| matches!(s, Sink::Web(_)));
-        let rec = log::open(&sinks, app_id)?;
+        let rec = log::open(&sinks, app_id, identity)?;
         let (sender, receiver) = bounded::<Message>(CHANNEL_CAPACITY);
         let handle = std::thread::Builder::new().name("recorder".into()).spawn(
             move || -> anyhow::Result<rerun::RecordingStream> {

@@ -640,9 +640,15 @@ fn the_web_viewer_is_served_beside_the_saved_recording() {
     };
     let path = temp_rrd("web");
     let _ = std::fs::remove_file(&path);
+    let identity = shearband::recording::Identity {
+        name: "tiny kc=50 N/m omega=0.05 rev/s".into(),
+        id: "tiny-kc50-omega0.05-seed1-0123".into(),
+        properties: vec![("parameters".into(), "[material]\nkc = 50.0\n".into())],
+    };
     let mut rec = Recorder::start_all(
         vec![Sink::Web(web.clone()), Sink::File(path.clone())],
         "shearband_test",
+        Some(&identity),
     )
     .unwrap();
     assert!(rec.serves_web());

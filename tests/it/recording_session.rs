@@ -306,7 +306,8 @@ fn a_killed_run_leaves_a_readable_recording_and_a_checkpoint() {
             ckpt.to_str().unwrap(),
             "--duration",
             &format!("{}", t + 0.004),
-            "--no-record",
+            "--out",
+            "resumed.rrd",
         ])
         .current_dir(out.parent().unwrap())
         .output()
@@ -316,6 +317,13 @@ fn a_killed_run_leaves_a_readable_recording_and_a_checkpoint() {
         "{}",
         String::from_utf8_lossy(&resumed.stderr)
     );
+    // Both files are one recording in the viewer: the same id, named after the run.
+    let again = read_rrd(&out.with_file_name("resumed.rrd")).unwrap();
+    assert!(rrd.recording_id.is_some());
+    assert_eq!(again.recording_id, rrd.recording_id);
+    let id = rrd.recording_id.clone().unwrap();
+    assert!(id.starts_with("tiny-kc50-omega"), "{id}");
+    assert!(rrd.has("__properties"), "{:?}", rrd.paths());
 }
 
 /// A run without a recording writes its state, results and checkpoint under its own name,

@@ -96,6 +96,8 @@ pub struct Rrd {
     pub blueprint_chunks: usize,
     /// Application id of the recording store, if its store info was read.
     pub application_id: Option<String>,
+    /// Recording id of the recording store, if its store info was read.
+    pub recording_id: Option<String>,
     /// Why decoding stopped early on bad data, if it did.
     pub error: Option<String>,
     /// Bytes the decoder consumed; less than `file_bytes` when the file ends mid-message.
@@ -154,6 +156,7 @@ pub fn read_rrd(path: &Path) -> anyhow::Result<Rrd> {
                 if info.info.store_id.kind() == StoreKind::Recording {
                     out.application_id =
                         Some(info.info.store_id.application_id().as_str().to_owned());
+                    out.recording_id = Some(info.info.store_id.recording_id().as_str().to_owned());
                 }
             }
             LogMsg::ArrowMsg(store_id, arrow) => {
