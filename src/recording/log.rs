@@ -106,7 +106,7 @@ const FIGURE_TABS: [(&str, &str); 5] = [
     ("omega_profiles", "results: ω/Ω(r), eq. (5)"),
     ("band_position_width", "results: Rc(z), W(z), eqs. (6)-(7)"),
     ("force_pdfs", "results: force PDFs, eq. (9)"),
-    ("forces_vs_pressure", "results: ⟨f⟩(p), eq. (8)"),
+    ("forces_vs_pressure", "results: <f>(p), eq. (8)"),
     ("anisotropy", "results: f' along strain axes"),
 ];
 
@@ -237,10 +237,10 @@ fn blueprint() -> Blueprint {
     let forces =
         Spatial3DView::new("force network (Fig. 8)").with_contents(["+ /forces/**", "+ /cell/**"]);
     let mut profile_tabs: Vec<ContainerLike> = vec![
-        BarChartView::new("ω/Ω(r) at the top, x = r/⟨d⟩")
+        BarChartView::new("ω/Ω(r) at the top, x = r/<d>")
             .with_origin("/profiles/bars")
             .into(),
-        Spatial2DView::new("ω/Ω vs r/⟨d⟩ (2D, y down)")
+        Spatial2DView::new("ω/Ω vs r/<d> (2D, y down)")
             .with_origin("/profiles/omega_top")
             .into(),
     ];
