@@ -137,6 +137,20 @@ pub fn open(
         }
     }
     rec.log_static("/", &ViewCoordinates::RIGHT_HAND_Z_UP())?;
+    // The Fig. 4 classes as a legend: a particle's class id names its class on hover.
+    rec.log_static(
+        paths::PARTICLES,
+        &rerun::AnnotationContext::new(style::RATE_CLASS_LABELS.iter().enumerate().map(
+            |(class, label)| {
+                let [r, g, b, a] = style::RATE_COLORS[class];
+                (
+                    class as u16,
+                    *label,
+                    rerun::Rgba32::from_unmultiplied_rgba(r, g, b, a),
+                )
+            },
+        )),
+    )?;
     for (path, name) in STATS_SERIES {
         rec.log_static(path, &SeriesLines::new().with_names([name]))?;
     }
@@ -411,15 +425,20 @@ pub fn log_frame(rec: &RecordingStream, frame: &Frame, segment: &Segment) -> any
     rec.set_time_sequence(STEP, i64::try_from(frame.step).unwrap_or(i64::MAX));
 
     let thresholds = segment.rate_thresholds;
-    let colors = frame
+    let classes: Vec<u16> = frame
         .azimuthal_rate
         .iter()
-        .map(|&w| Color::from(style::rate_color(w, thresholds)));
+        .map(|&w| style::rate_class(w, thresholds) as u16)
+        .collect();
+    let colors = classes
+        .iter()
+        .map(|&c| Color::from(style::RATE_COLORS[usize::from(c)]));
     rec.log(
         paths::PARTICLES,
         &Points3D::new(frame.positions.iter().copied())
             .with_radii(frame.radii.iter().copied())
-            .with_colors(colors),
+            .with_colors(colors)
+            .with_class_ids(classes),
     )?;
 
     if let Some(net) = &frame.forces {

@@ -13,6 +13,14 @@ pub const RATE_COLORS: [[u8; 4]; 4] = [
 /// Names of the Fig. 4 colours, in class order (for legends).
 pub const RATE_COLOR_NAMES: [&str; 4] = ["blue", "green", "yellow", "orange"];
 
+/// The viewer's legend of the Fig. 4 classes (class id = class), slowest first.
+pub const RATE_CLASS_LABELS: [&str; 4] = [
+    "Fig. 4 class 0 (blue): at rest with the inner part",
+    "Fig. 4 class 1 (green): slow",
+    "Fig. 4 class 2 (yellow): fast",
+    "Fig. 4 class 3 (orange): turning with the outer part",
+];
+
 /// Fig. 4 class of an azimuthal displacement rate `rate` [m/s] against the three increasing
 /// limits `thresholds` [m/s]: 0 for |rate| <= t0, 1 for <= t1, 2 for <= t2, 3 above. The sign
 /// is dropped (the classes measure how fast, not which way); NaN counts as class 0.

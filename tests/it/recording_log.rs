@@ -205,11 +205,25 @@ fn particles_carry_fig4_colours_and_true_radii() {
         assert_eq!(row.positions3d.as_ref().unwrap().len(), RATES.len());
         assert_eq!(row.radii.as_deref(), Some(&[1.1e-3f32; 8][..]));
         let colors = row.colors.as_ref().unwrap();
+        let classes = row.class_ids.as_ref().unwrap();
         for (i, (&rate, &class)) in RATES.iter().zip(&EXPECTED_CLASSES).enumerate() {
             assert_eq!(rate_class(rate, thresholds), class, "rate {rate}");
             assert_eq!(colors[i], RATE_COLORS[class], "particle {i}, rate {rate}");
+            assert_eq!(usize::from(classes[i]), class, "class id of particle {i}");
         }
     }
+    // The legend: each class id named, in the viewer's annotation context of the particles.
+    let legend = rrd
+        .entity(paths::PARTICLES)
+        .static_rows()
+        .find_map(|r| r.annotations.clone())
+        .expect("an annotation context");
+    let want: Vec<(u16, String)> = shearband::recording::style::RATE_CLASS_LABELS
+        .iter()
+        .enumerate()
+        .map(|(c, l)| (c as u16, l.to_string()))
+        .collect();
+    assert_eq!(legend, want);
 }
 
 #[test]

@@ -13,7 +13,8 @@ use std::path::Path;
 use anyhow::Context as _;
 use re_log_encoding::DecoderApp;
 use rerun::components::{
-    Color, LineStrip2D, LineStrip3D, Position2D, Position3D, Radius, Scalar, Text,
+    AnnotationContext, ClassId, Color, LineStrip2D, LineStrip3D, Position2D, Position3D, Radius,
+    Scalar, Text,
 };
 use rerun::external::arrow::array::{Array as _, ArrayRef};
 use rerun::log::{Chunk, LogMsg, RowId};
@@ -45,6 +46,10 @@ pub struct Row {
     pub text: Option<String>,
     /// `*:labels`.
     pub labels: Option<Vec<String>>,
+    /// `*:class_ids`.
+    pub class_ids: Option<Vec<u16>>,
+    /// An annotation context's classes: (class id, label).
+    pub annotations: Option<Vec<(u16, String)>>,
 }
 
 impl Row {
@@ -267,6 +272,22 @@ fn add_chunk(entities: &mut BTreeMap<String, EntityData>, chunk: &Chunk) {
                         decode::<LineStrip2D>(&values)
                             .iter()
                             .map(|s| s.0.iter().map(|v| v.0).collect())
+                            .collect(),
+                    )
+                }
+                ("ClassId", _) => {
+                    row.class_ids = Some(decode::<ClassId>(&values).iter().map(|c| c.0.0).collect())
+                }
+                ("AnnotationContext", _) => {
+                    row.annotations = Some(
+                        decode::<AnnotationContext>(&values)
+                            .iter()
+                            .flat_map(|a| a.0.iter())
+                            .map(|e| {
+                                let info = &e.class_description.info;
+                                let label = info.label.as_ref().map_or("", |l| l.as_str());
+                                (e.class_id.0, label.to_owned())
+                            })
                             .collect(),
                     )
                 }
