@@ -43,9 +43,10 @@ pub struct Naming {
 }
 
 /// Where a run's outputs go: the recording, if it goes to a file, and what lies beside it.
-/// A run without a recording file names its outputs `recordings/<preset>-kc<kc>-unrecorded.*`
-/// (`--no-record`) or `-live.*` (streamed to a viewer), so that it never overwrites the
-/// state, results and checkpoint of a recorded run of the same preset and kc.
+/// A live run (streamed to a viewer, and saved beside unless `--no-save`) names its outputs
+/// `recordings/<preset>-kc<kc>-live.*` and an unrecorded one (`--no-record`) `-unrecorded.*`,
+/// so that neither overwrites the recording, state, results and checkpoint of a recorded run
+/// of the same preset and kc.
 #[derive(Clone, Debug)]
 pub struct RunOutputs {
     pub recording: Option<PathBuf>,
