@@ -3,20 +3,12 @@
 //! resumed run never writes over the recording it continues, and the main job, under its
 //! default names, can be run again.
 
-use std::path::Path;
-use std::process::{Command, Output};
+use std::process::Output;
 
+use crate::common::bin::shearband;
 use crate::common::scene;
 use shearband::session::{Control, Session};
 use shearband::snapshot::Snapshot;
-
-fn shearband(dir: &Path, args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_shearband"))
-        .args(args)
-        .current_dir(dir)
-        .output()
-        .unwrap()
-}
 
 fn stderr(out: &Output) -> String {
     String::from_utf8_lossy(&out.stderr).into_owned()

@@ -5,18 +5,11 @@ use std::path::Path;
 use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
+use crate::common::bin::shearband;
 use crate::common::scene;
 
 use shearband::plan::Plan;
 use shearband::slurm::{RunEstimate, format_time};
-
-fn shearband(dir: &Path, args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_shearband"))
-        .args(args)
-        .current_dir(dir)
-        .output()
-        .unwrap()
-}
 
 fn ok(out: Output) -> Output {
     assert!(

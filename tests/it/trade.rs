@@ -2,18 +2,9 @@
 //! cost; the table names the most accurate setting and the plot is written.
 
 use std::path::Path;
-use std::process::{Command, Output};
 
+use crate::common::bin::shearband;
 use crate::common::scene;
-
-/// Runs `shearband ARGS` in `dir`.
-fn shearband(dir: &Path, args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_shearband"))
-        .args(args)
-        .current_dir(dir)
-        .output()
-        .unwrap()
-}
 
 /// Runs `shearband ARGS` in `dir` and requires success.
 fn shearband_ok(dir: &Path, args: &[&str]) {
