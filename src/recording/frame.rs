@@ -27,6 +27,19 @@ pub struct Scene {
     pub glued_positions: Vec<[f32; 3]>,
     pub glued_radii: Vec<f32>,
     pub glued_turning: Vec<bool>,
+    /// Radii of the mobile particles in the order of the frames' points \[m\]: they never
+    /// change, so they are logged once.
+    pub mobile_radii: Vec<f32>,
+}
+
+impl Scene {
+    /// Mean diameter of the mobile particles \[m\]; 1 mm if there are none (then x = r/⟨d⟩
+    /// reads as r in mm).
+    pub fn mean_diameter(&self) -> f64 {
+        let n = self.mobile_radii.len() as f64;
+        let d = 2.0 * self.mobile_radii.iter().map(|&a| f64::from(a)).sum::<f64>() / n;
+        if d.is_finite() && d > 0.0 { d } else { 1e-3 }
+    }
 }
 
 /// Sent at the start of every run segment (a `run` of the interactive session).
@@ -48,10 +61,49 @@ pub struct Segment {
 pub struct ForceNetwork {
     pub start: Vec<[f32; 3]>,
     pub end: Vec<[f32; 3]>,
-    /// Signed normal force \[N\], positive repulsive.
+    /// Signed hysteretic normal force \[N\], positive repulsive (the paper's f).
     pub force: Vec<f32>,
+    /// Its parts, per contact \[N\]: elastic-plastic (the repulsive part of the hysteretic
+    /// force), cohesive (its attractive part) and viscous (−γn·v_n); they sum to the normal
+    /// component of the contact force.
+    pub parts: Vec<ForceParts>,
+    /// Overlap δ \[m\].
+    pub overlap: Vec<f32>,
     /// Contacts that were left out to keep the frame small.
     pub decimated: usize,
+}
+
+/// The normal force of a contact in its parts \[N\] (see [`ForceNetwork::parts`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ForceParts {
+    pub elastic_plastic: f32,
+    pub cohesive: f32,
+    pub viscous: f32,
+}
+
+impl ForceParts {
+    /// Splits a contact's hysteretic normal force `hysteretic` and the normal component
+    /// `normal` of its total force (both positive repulsive) \[N\].
+    pub fn split(hysteretic: f64, normal: f64) -> Self {
+        Self {
+            elastic_plastic: hysteretic.max(0.0) as f32,
+            cohesive: hysteretic.min(0.0) as f32,
+            viscous: (normal - hysteretic) as f32,
+        }
+    }
+}
+
+/// The mobile particles of a frame, in the order of their identities.
+#[derive(Clone, Debug, Default)]
+pub struct ParticleFrame {
+    /// Centres \[m\].
+    pub positions: Vec<[f32; 3]>,
+    /// Identities ([`crate::particles::Particles::id`]).
+    pub ids: Vec<u32>,
+    /// Azimuthal displacement rate r·dφ/dt [m/s].
+    pub azimuthal_rate: Vec<f32>,
+    /// Speed |v| [m/s].
+    pub speed: Vec<f32>,
 }
 
 /// One snapshot of the run.
@@ -60,14 +112,14 @@ pub struct Frame {
     /// Simulated time \[s\].
     pub time: f64,
     pub step: u64,
-    /// Mobile particles: centres \[m\], radii \[m\], azimuthal displacement rate r·dφ/dt [m/s].
-    pub positions: Vec<[f32; 3]>,
-    pub radii: Vec<f32>,
-    pub azimuthal_rate: Vec<f32>,
+    /// Mobile particles (their radii are the scene's).
+    pub particles: ParticleFrame,
     /// Present on frames that carry the force network.
     pub forces: Option<ForceNetwork>,
     /// Time-averaged surface profile ω/Ω(r) and its eq. (5) fit.
     pub profile: Option<(Profile, Option<BandFit>)>,
+    /// The time-averaged (r, z) fields so far, once the averaging window has begun.
+    pub fields: Option<super::field_images::FieldSnapshot>,
     pub stats: Stats,
     /// Throughput since the previous frame.
     pub particle_steps_per_second: f64,
@@ -98,7 +150,7 @@ impl FrameCapture {
     /// particle in every frame even when a large bed has been renumbered. The azimuthal
     /// rate is r·Δφ/Δt since the previous capture (wraps across the periodic plane
     /// undone), or r·ω for the first.
-    pub fn particles(&mut self, sim: &Simulation) -> (Vec<[f32; 3]>, Vec<f32>, Vec<f32>) {
+    pub fn particles(&mut self, sim: &Simulation) -> ParticleFrame {
         let p = &sim.particles;
         let opening = sim.cell.opening;
         let mobile: Vec<usize> = p
@@ -141,11 +193,12 @@ impl FrameCapture {
                 .collect(),
         };
         self.last = Some((sim.time, phi));
-        (
-            mobile.iter().map(|&i| f32x3(p.pos[i])).collect(),
-            mobile.iter().map(|&i| p.radius[i] as f32).collect(),
-            rates,
-        )
+        ParticleFrame {
+            positions: mobile.iter().map(|&i| f32x3(p.pos[i])).collect(),
+            ids: mobile.iter().map(|&i| p.id[i]).collect(),
+            azimuthal_rate: rates,
+            speed: mobile.iter().map(|&i| p.vel[i].length() as f32).collect(),
+        }
     }
 }
 
@@ -180,23 +233,28 @@ pub fn touching(sim: &Simulation) -> impl Iterator<Item = Touching<'_>> {
 
 /// The network of touching contacts ([`touching`]).
 pub fn force_network(sim: &Simulation, options: ForceOptions) -> ForceNetwork {
-    let mut chosen: Vec<(DVec3, DVec3, f64)> = Vec::new();
-    for Touching { a, b, record, .. } in touching(sim) {
+    let mut chosen: Vec<Touching> = Vec::new();
+    for t in touching(sim) {
         if let Some((lo, hi)) = options.slab {
-            let z = 0.5 * (a.z + b.z);
+            let z = 0.5 * (t.a.z + t.b.z);
             if z < lo || z > hi {
                 continue;
             }
         }
-        chosen.push((a, b, record.normal_force));
+        chosen.push(t);
     }
     let total = chosen.len();
     let stride = total.div_ceil(options.max_segments.max(1)).max(1);
     let mut net = ForceNetwork::default();
-    for (a, b, f) in chosen.into_iter().step_by(stride) {
+    for Touching { a, b, record, .. } in chosen.into_iter().step_by(stride) {
+        // The pair's normal points from j to i, so the force on i along it is repulsive.
+        let normal = record.force.dot((a - b).normalize_or_zero());
         net.start.push(f32x3(a));
         net.end.push(f32x3(b));
-        net.force.push(f as f32);
+        net.force.push(record.normal_force as f32);
+        net.parts
+            .push(ForceParts::split(record.normal_force, normal));
+        net.overlap.push(record.overlap as f32);
     }
     net.decimated = total - net.force.len();
     net
@@ -208,12 +266,20 @@ pub fn scene(sim: &Simulation, height: f64) -> Scene {
     let glued: Vec<usize> = (0..p.len())
         .filter(|&i| p.kind[i] != Kind::Mobile)
         .collect();
+    let mobile_radii = p
+        .index_of_id()
+        .into_iter()
+        .map(|i| i as usize)
+        .filter(|&i| p.kind[i] == Kind::Mobile)
+        .map(|i| p.radius[i] as f32)
+        .collect();
     Scene {
         cell: sim.cell.clone(),
         height,
         glued_positions: glued.iter().map(|&i| f32x3(p.pos[i])).collect(),
         glued_radii: glued.iter().map(|&i| p.radius[i] as f32).collect(),
         glued_turning: glued.iter().map(|&i| p.kind[i] == Kind::Turning).collect(),
+        mobile_radii,
     }
 }
 
@@ -229,6 +295,53 @@ mod tests {
     use super::*;
     use crate::simulation::Numbering;
 
+    /// The parts of a contact's normal force add up to the normal component of the pair's
+    /// force, and the viscous part is −γn·v_n with v_n the normal relative velocity.
+    #[test]
+    fn force_parts_sum_to_the_normal_force_and_damping_is_viscous() {
+        let mut sim = Simulation::random_packing(400, 0.004);
+        sim.run_steps(50);
+        // Records of the velocities now (a step's records see those of its force pass, half
+        // a kick earlier).
+        sim.recompute_pair_records();
+        let gamma = sim
+            .law
+            .parameters()
+            .into_iter()
+            .find_map(|(name, v)| (name == "gamma_n").then_some(v))
+            .unwrap();
+        assert!(gamma > 0.0);
+        let options = ForceOptions {
+            slab: None,
+            max_segments: usize::MAX,
+        };
+        let net = force_network(&sim, options);
+        let contacts: Vec<Touching> = touching(&sim).collect();
+        assert!(contacts.len() > 100, "{} contacts", contacts.len());
+        assert_eq!(net.parts.len(), contacts.len());
+        let p = &sim.particles;
+        let mut scale = 0f64;
+        for (t, parts) in contacts.iter().zip(&net.parts) {
+            let n = (t.a - t.b).normalize();
+            let (i, j) = (t.pair.i as usize, t.pair.j as usize);
+            let vj = sim.cell.image(t.pair.image).apply(p.vel[j]);
+            let v_n = (p.vel[i] - vj).dot(n);
+            let normal = t.record.force.dot(n);
+            let sum = f64::from(parts.elastic_plastic + parts.cohesive + parts.viscous);
+            scale = scale.max(normal.abs());
+            assert!(
+                (sum - normal).abs() <= 1e-5 * normal.abs().max(1e-9),
+                "{sum} vs {normal}"
+            );
+            let viscous = -gamma * v_n;
+            assert!(
+                (f64::from(parts.viscous) - viscous).abs() <= 1e-5 * scale.max(viscous.abs()),
+                "viscous {} vs {viscous}",
+                parts.viscous
+            );
+        }
+    }
+
     /// The cloud lists particles by identity: renumbering between two captures changes
     /// neither the points of a frame nor the rates (to rounding) of the next.
     #[test]
@@ -240,13 +353,15 @@ mod tests {
         b.rebuild_as(Numbering::Given(reverse));
         a.rebuild_as(Numbering::Keep);
         let (mut ca, mut cb) = (FrameCapture::default(), FrameCapture::default());
-        let (xa, ra, _) = ca.particles(&a);
-        let (xb, rb, _) = cb.particles(&b);
-        assert_eq!((xa, ra), (xb, rb));
+        let (fa, fb) = (ca.particles(&a), cb.particles(&b));
+        assert_eq!((&fa.positions, &fa.ids), (&fb.positions, &fb.ids));
+        assert_eq!(scene(&a, 0.0).mobile_radii, scene(&b, 0.0).mobile_radii);
         a.run_steps(200);
         b.run_steps(200);
-        let (_, _, wa) = ca.particles(&a);
-        let (_, _, wb) = cb.particles(&b);
+        let (wa, wb) = (
+            ca.particles(&a).azimuthal_rate,
+            cb.particles(&b).azimuthal_rate,
+        );
         let scale = wa.iter().fold(0f32, |m, w| m.max(w.abs()));
         assert!(scale > 0.0);
         for (k, (x, y)) in wa.iter().zip(&wb).enumerate() {

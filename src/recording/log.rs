@@ -8,20 +8,21 @@
 //! frame.
 
 use std::f64::consts::TAU;
+use std::sync::Arc;
 
 use anyhow::Context as _;
-use rerun::blueprint::{
-    BarChartView, Blueprint, ContainerLike, Grid, Horizontal, Spatial2DView, Spatial3DView, Tabs,
-    TextDocumentView, TextLogView, TimePanel, TimeSeriesView, Vertical,
-};
 use rerun::components::{Color, MediaType, Radius, TextLogLevel};
+use rerun::external::arrow::array::{ArrayRef, Float32Array, UInt32Array};
 use rerun::{
-    BarChart, EncodedImage, LineStrips2D, LineStrips3D, Points3D, RecordingStream,
-    RecordingStreamBuilder, Scalars, SeriesLines, TextDocument, TextLog, ViewCoordinates,
+    AnyValues, BarChart, EncodedImage, Image, LineStrips2D, LineStrips3D, Points2D, Points3D,
+    RecordingStream, RecordingStreamBuilder, Scalars, SeriesLines, TextDocument, TextLog,
+    ViewCoordinates,
 };
 
 use super::Sink;
+use super::field_images::{self, FieldSnapshot, Quantity};
 use super::frame::{ForceNetwork, Frame, Scene, Segment};
+use super::layout::{Arrange, Class, Eye, Node, View};
 use super::style;
 use crate::geometry::Cell;
 use crate::measure::analysis::{Results, format_pm};
@@ -35,9 +36,13 @@ pub const STEP: &str = "step";
 
 /// Entity paths of the recording.
 pub mod paths {
-    /// Mobile particles, Points3D with true radii, Fig. 4 colours \[m\].
+    /// Mobile particles, Points3D with true radii (static: logged once), Fig. 4 class ids
+    /// and colours, and per particle its id, azimuthal rate and speed \[m\].
     pub const PARTICLES: &str = "particles";
-    /// Repulsive contacts (f >= 0), LineStrips3D \[m\].
+    /// The force network; its annotation context names the Fig. 8 classes.
+    pub const FORCES: &str = "forces";
+    /// Repulsive contacts (f >= 0), LineStrips3D with Fig. 8 class ids and per contact the
+    /// normal force and its parts and the overlap \[m\].
     pub const FORCES_POSITIVE: &str = "forces/positive";
     /// Attractive contacts (f < 0), LineStrips3D \[m\].
     pub const FORCES_NEGATIVE: &str = "forces/negative";
@@ -86,6 +91,23 @@ pub mod paths {
     /// The PNG figures of the results folder (eq. 5-9 fits drawn), one image each under
     /// `results/figures/<name>` (name without `.png`).
     pub const RESULTS_FIGURES: &str = "results/figures";
+    /// The time-averaged (r, z) fields, one 2D space each under `fields/<quantity>`
+    /// ([`super::Quantity::name`]): `image` (one pixel a bin, r to the right, z up, a colour
+    /// bar on the right), `bar` (the bar's end values as labels), and on ω/Ω `band` (Rc(z),
+    /// Rc ± W(z) of eq. 5 per row).
+    pub const FIELDS: &str = "fields";
+}
+
+/// Names of the per-instance values (shown on hover and selection) [units in the name].
+pub mod values {
+    pub const PARTICLE_ID: &str = "particle_id";
+    pub const AZIMUTHAL_RATE: &str = "azimuthal_rate_m_per_s";
+    pub const SPEED: &str = "speed_m_per_s";
+    pub const NORMAL_FORCE: &str = "normal_force_N";
+    pub const ELASTIC_PLASTIC: &str = "elastic_plastic_force_N";
+    pub const COHESIVE: &str = "cohesive_force_N";
+    pub const VISCOUS: &str = "viscous_force_N";
+    pub const OVERLAP: &str = "overlap_m";
 }
 
 /// The stats scalars with their series names (units in brackets).
@@ -118,7 +140,7 @@ pub fn open(
 ) -> anyhow::Result<RecordingStream> {
     let app_id = rerun::ApplicationId::try_from(app_id.to_owned())
         .map_err(|e| anyhow::anyhow!("invalid Rerun application id {app_id:?}: {e}"))?;
-    let mut builder = RecordingStreamBuilder::new(app_id).with_default_blueprint(blueprint());
+    let mut builder = RecordingStreamBuilder::new(app_id);
     if let Some(identity) = identity {
         builder = builder.recording_id(identity.id.clone());
     }
@@ -137,19 +159,14 @@ pub fn open(
         }
     }
     rec.log_static("/", &ViewCoordinates::RIGHT_HAND_Z_UP())?;
-    // The Fig. 4 classes as a legend: a particle's class id names its class on hover.
+    // The Fig. 4 and Fig. 8 classes as legends: an instance's class id names its class.
     rec.log_static(
         paths::PARTICLES,
-        &rerun::AnnotationContext::new(style::RATE_CLASS_LABELS.iter().enumerate().map(
-            |(class, label)| {
-                let [r, g, b, a] = style::RATE_COLORS[class];
-                (
-                    class as u16,
-                    *label,
-                    rerun::Rgba32::from_unmultiplied_rgba(r, g, b, a),
-                )
-            },
-        )),
+        &annotations(&style::RATE_CLASS_LABELS, &style::RATE_COLORS),
+    )?;
+    rec.log_static(
+        paths::FORCES,
+        &annotations(&style::FORCE_CLASS_LABELS, &style::FORCE_COLORS),
     )?;
     for (path, name) in STATS_SERIES {
         rec.log_static(path, &SeriesLines::new().with_names([name]))?;
@@ -240,70 +257,110 @@ fn open_sink(sink: &Sink) -> anyhow::Result<Box<dyn rerun::sink::LogSink>> {
     })
 }
 
-/// Default layout: particles and force network in 3D side by side, then the profile plot,
-/// the scalar plots and the text documents.
-fn blueprint() -> Blueprint {
-    let particles = Spatial3DView::new("particles (Fig. 4 classes)").with_contents([
-        "+ /particles",
-        "+ /cell/**",
-        "+ /walls/**",
-    ]);
-    let forces =
-        Spatial3DView::new("force network (Fig. 8)").with_contents(["+ /forces/**", "+ /cell/**"]);
-    let mut profile_tabs: Vec<ContainerLike> = vec![
-        BarChartView::new("ω/Ω(r) at the top, x = r/<d>")
-            .with_origin("/profiles/bars")
-            .into(),
-        Spatial2DView::new("ω/Ω vs r/<d> (2D, y down)")
-            .with_origin("/profiles/omega_top")
-            .into(),
+/// An annotation context naming class `k` `labels[k]`, drawn in `colors[k]`.
+fn annotations(labels: &[&str], colors: &[[u8; 4]]) -> rerun::AnnotationContext {
+    rerun::AnnotationContext::new(labels.iter().zip(colors).enumerate().map(
+        |(class, (label, &[r, g, b, a]))| {
+            (
+                class as u16,
+                *label,
+                rerun::Rgba32::from_unmultiplied_rgba(r, g, b, a),
+            )
+        },
+    ))
+}
+
+/// The layout: on top the particles and the force network in 3D (both from `eye`) and the
+/// profile and field plots; below them the band's Rc and W, the other scalars behind tabs,
+/// and the text documents. At 1600×1000 no view is under [`super::layout::MIN_VIEW`].
+pub fn layout(eye: Option<Eye>) -> Node {
+    let particles = View::new(Class::Spatial3D, "particles (Fig. 4 classes)", "/")
+        .with_contents(["+ /particles", "+ /cell/**", "+ /walls/**"])
+        .with_eye(eye);
+    let forces = View::new(Class::Spatial3D, "force network (Fig. 8)", "/")
+        .with_contents(["+ /forces/**", "+ /cell/**"])
+        .with_eye(eye);
+    let mut profile_tabs: Vec<Node> = vec![
+        View::new(
+            Class::BarChart,
+            "ω/Ω(r) at the top, x = r/<d>",
+            "/profiles/bars",
+        )
+        .into(),
+        View::new(
+            Class::Spatial2D,
+            "ω/Ω vs r/<d> (2D, y down)",
+            "/profiles/omega_top",
+        )
+        .into(),
     ];
     // The end-of-run figures (empty until the results arrive).
     for (stem, title) in FIGURE_TABS {
         profile_tabs.push(
-            Spatial2DView::new(title)
-                .with_origin(format!("/{}/{stem}", paths::RESULTS_FIGURES))
-                .into(),
+            View::new(
+                Class::Spatial2D,
+                title,
+                format!("/{}/{stem}", paths::RESULTS_FIGURES),
+            )
+            .into(),
         );
     }
-    let profile = Tabs::new(profile_tabs);
-    let mut plots: Vec<ContainerLike> = vec![
-        TimeSeriesView::new("Rc, W [mm]")
-            .with_contents(["+ /profiles/rc", "+ /profiles/width"])
-            .into(),
+    let field_tabs = FIELD_TABS.map(|(q, title)| {
+        View::new(
+            Class::Spatial2D,
+            title,
+            format!("/{}/{}", paths::FIELDS, q.name()),
+        )
+    });
+    let stats_tabs = STATS_SERIES.map(|(path, name)| {
+        View::new(Class::TimeSeries, name, "/").with_contents([format!("+ /{path}")])
+    });
+    let texts = [
+        View::new(Class::TextDocument, "parameters", "/run/parameters"),
+        View::new(Class::TextLog, "segments", "/run/log"),
+        View::new(Class::TextDocument, "summary", "/run/summary"),
+        View::new(
+            Class::TextDocument,
+            "results",
+            format!("/{}", paths::RESULTS),
+        ),
     ];
-    for (path, name) in STATS_SERIES {
-        plots.push(
-            TimeSeriesView::new(name)
-                .with_contents([format!("+ /{path}")])
-                .into(),
-        );
-    }
-    let texts = Tabs::new([
-        TextDocumentView::new("parameters")
-            .with_origin("/run/parameters")
-            .into(),
-        TextLogView::new("segments").with_origin("/run/log").into(),
-        TextDocumentView::new("summary")
-            .with_origin("/run/summary")
-            .into(),
-        TextDocumentView::new("results")
-            .with_origin(format!("/{}", paths::RESULTS))
-            .into(),
-    ]);
-    let right = Vertical::new([
-        profile.into(),
-        Grid::new(plots).with_grid_columns(2).into(),
-        texts.into(),
-    ])
-    .with_row_shares([2.0, 3.0, 1.0]);
-    Blueprint::new(Horizontal::new([
-        particles.into(),
-        forces.into(),
-        right.into(),
-    ]))
-    .with_time_panel(TimePanel::new().with_timeline(SIM_TIME))
+    let band = View::new(Class::TimeSeries, "Rc, W [mm]", "/")
+        .with_contents(["+ /profiles/rc", "+ /profiles/width"]);
+    let plots = Node::container(
+        Arrange::Vertical,
+        [
+            Node::container(Arrange::Tabs, profile_tabs),
+            Node::container(Arrange::Tabs, field_tabs),
+        ],
+    );
+    Node::container(
+        Arrange::Vertical,
+        [
+            Node::container(
+                Arrange::Horizontal,
+                [particles.into(), forces.into(), plots],
+            )
+            .with_shares([1.0, 1.0, 1.0]),
+            Node::container(
+                Arrange::Horizontal,
+                [
+                    Node::from(band),
+                    Node::container(Arrange::Tabs, stats_tabs),
+                    Node::container(Arrange::Tabs, texts),
+                ],
+            ),
+        ],
+    )
+    .with_shares([3.0, 2.0])
 }
+
+/// The field images and their tab titles.
+const FIELD_TABS: [(Quantity, &str); 3] = [
+    (Quantity::Omega, "ω/Ω(r, z) with Rc ± W (Figs. 5-7)"),
+    (Quantity::VolumeFraction, "volume fraction φ(r, z)"),
+    (Quantity::Pressure, "pressure p(r, z) [Pa]"),
+];
 
 /// Points of an arc of radius `r` at height `z` over the wedge [0, Θ] (a closed circle for the
 /// whole ring) \[m\].
@@ -341,10 +398,20 @@ fn cylinder(cell: &Cell, r: f64, h: f64) -> LineStrips3D {
         .with_radii([Radius::new_ui_points(style::CELL_LINE_UI_RADIUS)])
 }
 
-/// Logs the static scene: cylinders, split, periodic planes and glued wall particles.
+/// Logs the static scene (cylinders, split, periodic planes, glued wall particles and the
+/// mobile particles' radii) and sends the layout, whose 3D eye frames this cell.
 pub fn log_scene(rec: &RecordingStream, scene: &Scene) -> anyhow::Result<()> {
     let cell = &scene.cell;
     let h = scene.height.max(0.0);
+    super::layout::send(
+        rec,
+        &layout(Some(super::layout::eye_for(cell, h))),
+        SIM_TIME,
+    )?;
+    rec.log_static(
+        paths::PARTICLES,
+        &Points3D::update_fields().with_radii(scene.mobile_radii.iter().copied()),
+    )?;
     rec.log_static(paths::CELL_INNER, &cylinder(cell, cell.inner_radius, h))?;
     rec.log_static(paths::CELL_OUTER, &cylinder(cell, cell.outer_radius, h))?;
     rec.log_static(
@@ -419,13 +486,25 @@ pub fn log_segment(rec: &RecordingStream, segment: &Segment) -> anyhow::Result<(
     Ok(())
 }
 
-/// Logs one frame: particles, force network, profile, stats.
-pub fn log_frame(rec: &RecordingStream, frame: &Frame, segment: &Segment) -> anyhow::Result<()> {
+/// A column of per-instance values.
+fn floats(v: &[f32]) -> ArrayRef {
+    Arc::new(Float32Array::from(v.to_vec()))
+}
+
+/// Logs one frame: particles, force network, profile, fields, stats. `d` is the mean
+/// diameter of the scene's mobile particles \[m\] (the profile's x = r/⟨d⟩).
+pub fn log_frame(
+    rec: &RecordingStream,
+    frame: &Frame,
+    segment: &Segment,
+    d: f64,
+) -> anyhow::Result<()> {
     rec.set_duration_secs(SIM_TIME, frame.time);
     rec.set_time_sequence(STEP, i64::try_from(frame.step).unwrap_or(i64::MAX));
 
+    let p = &frame.particles;
     let thresholds = segment.rate_thresholds;
-    let classes: Vec<u16> = frame
+    let classes: Vec<u16> = p
         .azimuthal_rate
         .iter()
         .map(|&w| style::rate_class(w, thresholds) as u16)
@@ -433,12 +512,19 @@ pub fn log_frame(rec: &RecordingStream, frame: &Frame, segment: &Segment) -> any
     let colors = classes
         .iter()
         .map(|&c| Color::from(style::RATE_COLORS[usize::from(c)]));
+    let points = Points3D::new(p.positions.iter().copied())
+        .with_colors(colors)
+        .with_class_ids(classes);
+    let values = AnyValues::default()
+        .with_component_from_data(
+            values::PARTICLE_ID,
+            Arc::new(UInt32Array::from(p.ids.clone())),
+        )
+        .with_component_from_data(values::AZIMUTHAL_RATE, floats(&p.azimuthal_rate))
+        .with_component_from_data(values::SPEED, floats(&p.speed));
     rec.log(
         paths::PARTICLES,
-        &Points3D::new(frame.positions.iter().copied())
-            .with_radii(frame.radii.iter().copied())
-            .with_colors(colors)
-            .with_class_ids(classes),
+        &[&points as &dyn rerun::AsComponents, &values],
     )?;
 
     if let Some(net) = &frame.forces {
@@ -446,7 +532,11 @@ pub fn log_frame(rec: &RecordingStream, frame: &Frame, segment: &Segment) -> any
     }
 
     if let Some((profile, fit)) = &frame.profile {
-        log_profile(rec, profile, fit.as_ref(), mean_diameter(&frame.radii))?;
+        log_profile(rec, profile, fit.as_ref(), d)?;
+    }
+
+    if let Some(fields) = &frame.fields {
+        log_fields(rec, fields)?;
     }
 
     let s = &frame.stats;
@@ -464,29 +554,36 @@ pub fn log_frame(rec: &RecordingStream, frame: &Frame, segment: &Segment) -> any
     Ok(())
 }
 
-/// Mean particle diameter \[m\]; 1 mm if there are no particles (x then reads as r in mm).
-fn mean_diameter(radii: &[f32]) -> f64 {
-    let d = 2.0 * radii.iter().map(|&a| f64::from(a)).sum::<f64>() / radii.len() as f64;
-    if d.is_finite() && d > 0.0 { d } else { 1e-3 }
-}
-
 /// One sign of the force network, ready to log.
 #[derive(Default)]
 struct ForceBatch {
     strips: Vec<[[f32; 3]; 2]>,
     radii: Vec<f32>,
     colors: Vec<Color>,
+    classes: Vec<u16>,
+    /// Per contact: normal force, its elastic-plastic, cohesive and viscous parts, overlap.
+    values: [Vec<f32>; 5],
 }
 
 impl ForceBatch {
     fn log(self, rec: &RecordingStream, path: &str) -> anyhow::Result<()> {
+        let strips = LineStrips3D::new(self.strips)
+            .with_radii(self.radii)
+            .with_colors(self.colors)
+            .with_class_ids(self.classes);
+        let names = [
+            values::NORMAL_FORCE,
+            values::ELASTIC_PLASTIC,
+            values::COHESIVE,
+            values::VISCOUS,
+            values::OVERLAP,
+        ];
+        let mut any = AnyValues::default();
+        for (name, v) in names.into_iter().zip(&self.values) {
+            any = any.with_component_from_data(name, floats(v));
+        }
         // Logged even when empty, so that the previous frame's network does not linger.
-        rec.log(
-            path,
-            &LineStrips3D::new(self.strips)
-                .with_radii(self.radii)
-                .with_colors(self.colors),
-        )?;
+        rec.log(path, &[&strips as &dyn rerun::AsComponents, &any])?;
         Ok(())
     }
 }
@@ -508,12 +605,8 @@ fn log_forces(rec: &RecordingStream, net: &ForceNetwork) -> anyhow::Result<()> {
         let m = sum[k] / count[k].max(1) as f64;
         if m > 0.0 { m as f32 } else { 1.0 }
     });
-    let mut batches = [0, 1].map(|k| ForceBatch {
-        strips: Vec::with_capacity(count[k]),
-        radii: Vec::with_capacity(count[k]),
-        colors: Vec::with_capacity(count[k]),
-    });
-    for ((&a, &b), &f) in net.start.iter().zip(&net.end).zip(&net.force) {
+    let mut batches = [ForceBatch::default(), ForceBatch::default()];
+    for (c, ((&a, &b), &f)) in net.start.iter().zip(&net.end).zip(&net.force).enumerate() {
         let k = if f >= 0.0 {
             0
         } else if f < 0.0 {
@@ -525,7 +618,20 @@ fn log_forces(rec: &RecordingStream, net: &ForceNetwork) -> anyhow::Result<()> {
         let batch = &mut batches[k];
         batch.strips.push([a, b]);
         batch.radii.push(style::force_radius(ratio));
-        batch.colors.push(style::force_color(k == 0, ratio).into());
+        let class = style::force_class(k == 0, ratio);
+        batch.colors.push(style::FORCE_COLORS[class].into());
+        batch.classes.push(class as u16);
+        let parts = net.parts.get(c).copied().unwrap_or_default();
+        let overlap = net.overlap.get(c).copied().unwrap_or(f32::NAN);
+        for (v, x) in batch.values.iter_mut().zip([
+            f,
+            parts.elastic_plastic,
+            parts.cohesive,
+            parts.viscous,
+            overlap,
+        ]) {
+            v.push(x);
+        }
     }
     let [positive, negative] = batches;
     positive.log(rec, paths::FORCES_POSITIVE)?;
@@ -600,6 +706,52 @@ fn log_profile(
         // No fit: clear the bars, so the last fit does not stay on screen next to new data.
         rec.log(paths::PROFILE_FIT_BARS, &rerun::Clear::flat())?;
     }
+    Ok(())
+}
+
+/// Logs the field images of the averaging window so far, the band's rows over ω/Ω and the
+/// colour bars' end values.
+fn log_fields(rec: &RecordingStream, s: &FieldSnapshot) -> anyhow::Result<()> {
+    for q in Quantity::ALL {
+        let img = field_images::image(s, q);
+        let base = format!("{}/{}", paths::FIELDS, q.name());
+        rec.log(
+            format!("{base}/image"),
+            &Image::from_rgba32(img.rgba, [img.width as u32, img.height as u32]),
+        )?;
+        let x = img.bar_left as f32 + 1.0;
+        let fmt = |v: f64| match q {
+            Quantity::Pressure => format!("{v:.0} Pa"),
+            _ => format!("{v:.2}"),
+        };
+        rec.log(
+            format!("{base}/bar"),
+            &Points2D::new([[x, 0.0], [x, img.height as f32]])
+                .with_labels([fmt(img.range.1), fmt(img.range.0)])
+                .with_radii([Radius::new_ui_points(1.0)])
+                .with_show_labels(true),
+        )?;
+    }
+    let rows = field_images::band_rows(s);
+    let line = |f: &dyn Fn(&crate::measure::profile::BandFit) -> f64| -> Vec<[f32; 2]> {
+        rows.iter()
+            .map(|(z, fit)| field_images::pixel(&s.grid, f(fit), *z))
+            .collect()
+    };
+    rec.log(
+        format!("{}/{}/band", paths::FIELDS, Quantity::Omega.name()),
+        &LineStrips2D::new([
+            line(&|b| b.rc),
+            line(&|b| b.rc - b.width),
+            line(&|b| b.rc + b.width),
+        ])
+        .with_colors([style::BAND_CENTRE, style::BAND_EDGE, style::BAND_EDGE])
+        .with_radii([
+            Radius::new_ui_points(2.0),
+            Radius::new_ui_points(1.0),
+            Radius::new_ui_points(1.0),
+        ]),
+    )?;
     Ok(())
 }
 
@@ -734,6 +886,26 @@ pub fn log_summary(rec: &RecordingStream, text: &str) -> anyhow::Result<()> {
 mod tests {
     use super::*;
 
+    /// Every view of the layout is at least [`MIN_VIEW`] on a 1600×1000 screen (less the
+    /// viewer's own bars), and none is left out.
+    #[test]
+    fn no_view_is_too_small_at_1600_by_1000() {
+        use super::super::layout::{MIN_VIEW, VIEWER_CHROME};
+        let root = layout(None);
+        let sizes = root.view_sizes(1600.0 - VIEWER_CHROME.0, 1000.0 - VIEWER_CHROME.1);
+        assert_eq!(
+            sizes.len(),
+            2 + 2 + FIGURE_TABS.len() + 3 + 1 + STATS_SERIES.len() + 4
+        );
+        for (view, w, h) in sizes {
+            assert!(
+                w >= MIN_VIEW.0 && h >= MIN_VIEW.1,
+                "{:?} is {w}×{h} px",
+                view.name
+            );
+        }
+    }
+
     #[test]
     fn arcs_span_the_wedge() {
         let a = arc(0.1, 0.02, std::f64::consts::FRAC_PI_2);
@@ -757,11 +929,5 @@ mod tests {
         assert!((band_curve(&fit, 0.08) - 0.5).abs() < 1e-12);
         assert!(band_curve(&fit, 1.0) > 0.999);
         assert!(band_curve(&fit, -1.0) < 0.001);
-    }
-
-    #[test]
-    fn mean_diameter_falls_back_to_mm() {
-        assert_eq!(mean_diameter(&[]), 1e-3);
-        assert!((mean_diameter(&[1e-3, 2e-3]) - 3e-3).abs() < 1e-9);
     }
 }

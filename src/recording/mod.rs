@@ -2,7 +2,9 @@
 //! recorder thread that owns the `rerun::RecordingStream`. The simulation never waits: when
 //! the channel is full a frame is skipped and counted.
 
+pub mod field_images;
 pub mod frame;
+pub mod layout;
 pub mod log;
 pub mod style;
 
@@ -147,16 +149,21 @@ impl Recorder {
         let handle = std::thread::Builder::new().name("recorder".into()).spawn(
             move || -> anyhow::Result<rerun::RecordingStream> {
                 let mut segment: Option<Segment> = None;
+                // The profile's abscissa r/⟨d⟩, from the scene's particles.
+                let mut mean_diameter = 1e-3;
                 for message in receiver {
                     match message {
-                        Message::Scene(scene) => log::log_scene(&rec, &scene)?,
+                        Message::Scene(scene) => {
+                            mean_diameter = scene.mean_diameter();
+                            log::log_scene(&rec, &scene)?;
+                        }
                         Message::Segment(s) => {
                             log::log_segment(&rec, &s)?;
                             segment = Some(*s);
                         }
                         Message::Frame(f) => {
                             if let Some(s) = &segment {
-                                log::log_frame(&rec, &f, s)?;
+                                log::log_frame(&rec, &f, s, mean_diameter)?;
                             }
                         }
                         Message::Results(r) => log::log_results(&rec, &r.0, &r.1)?,

@@ -60,15 +60,61 @@ pub fn force_radius(ratio: f32) -> f32 {
     (FORCE_RADIUS_MEAN * ratio).clamp(FORCE_RADIUS_MIN, FORCE_RADIUS_MAX)
 }
 
-/// Colour of a contact: strong ones (`ratio` = |f| / mean |f| of its sign above 1) red if
-/// repulsive, blue if attractive; weak ones grey.
-pub fn force_color(positive: bool, ratio: f32) -> [u8; 4] {
+/// Fig. 8 classes of a contact, by class id: weak, strong repulsive, strong attractive.
+pub const FORCE_COLORS: [[u8; 4]; 3] = [FORCE_WEAK, FORCE_STRONG_POSITIVE, FORCE_STRONG_NEGATIVE];
+
+/// The viewer's legend of the Fig. 8 classes (class id = index).
+pub const FORCE_CLASS_LABELS: [&str; 3] = [
+    "Fig. 8 weak contact (|f| at most the mean of its sign, grey)",
+    "Fig. 8 strong repulsive contact (f > mean of the repulsive ones, red)",
+    "Fig. 8 strong attractive contact (|f| > mean of the attractive ones, blue)",
+];
+
+/// Fig. 8 class of a contact: strong ones (`ratio` = |f| / mean |f| of its sign above 1)
+/// are 1 if repulsive and 2 if attractive; weak ones 0.
+pub fn force_class(positive: bool, ratio: f32) -> usize {
     match (ratio > 1.0, positive) {
-        (true, true) => FORCE_STRONG_POSITIVE,
-        (true, false) => FORCE_STRONG_NEGATIVE,
-        (false, _) => FORCE_WEAK,
+        (true, true) => 1,
+        (true, false) => 2,
+        (false, _) => 0,
     }
 }
+
+/// Colour of a contact (see [`force_class`]): strong red if repulsive, blue if attractive;
+/// weak grey.
+pub fn force_color(positive: bool, ratio: f32) -> [u8; 4] {
+    FORCE_COLORS[force_class(positive, ratio)]
+}
+
+/// Stops of the colour map of the (r, z) field images (viridis, sampled at 0, 1/8, ..., 1):
+/// perceptually uniform and readable in grey on a projector.
+const COLORMAP: [[u8; 3]; 9] = [
+    [68, 1, 84],
+    [71, 44, 122],
+    [59, 81, 139],
+    [44, 113, 142],
+    [33, 144, 141],
+    [39, 173, 129],
+    [92, 200, 99],
+    [170, 220, 50],
+    [253, 231, 37],
+];
+
+/// Colour of the field value `t` scaled to [0, 1] (clamped; NaN as 0), interpolated
+/// linearly between the stops of the map.
+pub fn colormap(t: f32) -> [u8; 3] {
+    let t = if t.is_nan() { 0.0 } else { t.clamp(0.0, 1.0) };
+    let x = t * (COLORMAP.len() - 1) as f32;
+    let k = (x.floor() as usize).min(COLORMAP.len() - 2);
+    let f = x - k as f32;
+    let (a, b) = (COLORMAP[k], COLORMAP[k + 1]);
+    [0, 1, 2].map(|c| (f32::from(a[c]) + f * (f32::from(b[c]) - f32::from(a[c]))).round() as u8)
+}
+
+/// The band centre Rc(z) drawn over the field images.
+pub const BAND_CENTRE: [u8; 4] = [255, 255, 255, 255];
+/// The band's edges Rc ± W(z).
+pub const BAND_EDGE: [u8; 4] = [255, 255, 255, 150];
 
 /// Glued particles of the walls at rest (inner cylinder, inner bottom): dim grey.
 pub const GLUED_FIXED: [u8; 4] = [80, 80, 80, 255];
@@ -140,6 +186,23 @@ mod tests {
         }
         assert_eq!(force_radius(1.0), FORCE_RADIUS_MEAN);
         assert_eq!(force_radius(f32::NAN), FORCE_RADIUS_MIN);
+    }
+
+    #[test]
+    fn the_colour_map_runs_from_its_first_to_its_last_stop() {
+        assert_eq!(colormap(0.0), COLORMAP[0]);
+        assert_eq!(colormap(1.0), COLORMAP[8]);
+        assert_eq!(colormap(0.5), COLORMAP[4]);
+        assert_eq!(colormap(-1.0), COLORMAP[0]);
+        assert_eq!(colormap(2.0), COLORMAP[8]);
+        assert_eq!(colormap(f32::NAN), COLORMAP[0]);
+        // Brightness grows along the map (viridis is monotonic in lightness).
+        let lum =
+            |c: [u8; 3]| 0.3 * f32::from(c[0]) + 0.59 * f32::from(c[1]) + 0.11 * f32::from(c[2]);
+        for k in 0..100 {
+            let (a, b) = (k as f32 / 100.0, (k + 1) as f32 / 100.0);
+            assert!(lum(colormap(b)) >= lum(colormap(a)) - 0.5, "at {a}");
+        }
     }
 
     #[test]

@@ -10,6 +10,7 @@ use crate::measure::profile::{BandFit, Profile};
 use crate::measure::stats::Stats;
 use crate::params::Params;
 use crate::prepare::bed_height;
+use crate::recording::field_images::FieldSnapshot;
 use crate::recording::frame::{
     ForceOptions, Frame, FrameCapture, Segment, force_network, rate_thresholds, scene,
 };
@@ -30,6 +31,8 @@ pub(super) struct Link {
 /// What one frame shows beside the particles.
 pub(super) struct Measured {
     pub profile: (Profile, Option<BandFit>),
+    /// The averaged fields so far (None before the window).
+    pub fields: Option<FieldSnapshot>,
     pub stats: Stats,
     /// The frame's number: the force network goes into every `record.force_every`-th.
     pub frame: u64,
@@ -90,17 +93,16 @@ impl Link {
         let rate = sim.particles.len() as f64 * (sim.steps - s0) as f64
             / now.duration_since(t0).as_secs_f64().max(1e-9);
         self.last_frame = (now, sim.steps);
-        let (positions, radii, azimuthal_rate) = self.capture.particles(sim);
+        let particles = self.capture.particles(sim);
         let forces = (measured.frame.is_multiple_of(params.record.force_every))
             .then(|| force_network(sim, self.force));
         recorder.offer(Frame {
             time: sim.time,
             step: sim.steps,
-            positions,
-            radii,
-            azimuthal_rate,
+            particles,
             forces,
             profile: Some(measured.profile),
+            fields: measured.fields,
             stats: measured.stats,
             particle_steps_per_second: rate,
         });

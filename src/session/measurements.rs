@@ -7,6 +7,7 @@ use crate::measure::profile::{BandFit, Profile, SurfaceProfile, surface_height};
 use crate::measure::stats::{Stats, stats};
 use crate::params::Params;
 use crate::prepare::bed_height;
+use crate::recording::field_images::FieldSnapshot;
 use crate::simulation::Simulation;
 
 /// The empty surface profile of a run of `params` on `bed` (a checkpoint's must be one of
@@ -69,6 +70,15 @@ impl Measurements {
     pub fn restart_average(&mut self, time: f64) {
         self.fields = None;
         self.average_from = time;
+    }
+
+    /// A copy of the averaged fields so far, for the recording.
+    pub fn snapshot(&self) -> Option<FieldSnapshot> {
+        self.fields.as_ref().map(|f| FieldSnapshot {
+            grid: f.grid,
+            fields: f.fields(),
+            snapshots: f.snapshots,
+        })
     }
 
     pub fn band(&self) -> Option<BandFit> {

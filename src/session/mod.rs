@@ -341,6 +341,11 @@ impl Session {
         }
         let measured = Measured {
             profile,
+            fields: self
+                .link
+                .is_recording()
+                .then(|| self.measurements.snapshot())
+                .flatten(),
             stats: self.measurements.stats(),
             frame: self.schedule.frames,
         };

@@ -8,8 +8,10 @@ use crate::common::rrd::{Rrd, read_rrd};
 use shearband::geometry::Cell;
 use shearband::measure::profile::{BandFit, Profile};
 use shearband::measure::stats::Stats;
-use shearband::recording::frame::{ForceNetwork, Frame, Scene, Segment, rate_thresholds};
-use shearband::recording::log::paths;
+use shearband::recording::frame::{
+    ForceNetwork, ForceParts, Frame, ParticleFrame, Scene, Segment, rate_thresholds,
+};
+use shearband::recording::log::{paths, values};
 use shearband::recording::style::{
     FORCE_STRONG_NEGATIVE, FORCE_STRONG_POSITIVE, FORCE_WEAK, GLUED_FIXED, GLUED_TURNING,
     RATE_COLORS, rate_class,
@@ -39,6 +41,7 @@ fn scene() -> Scene {
         ],
         glued_radii: vec![1e-3, 1.1e-3, 0.9e-3, 1e-3, 1.2e-3],
         glued_turning: vec![false, false, false, true, true],
+        mobile_radii: vec![1.1e-3; RATES.len()],
     }
 }
 
@@ -100,16 +103,25 @@ fn frame(k: u64, with_forces: bool, with_profile: bool) -> Frame {
             .map(|i| [0.022, 0.001 * i as f32, 0.001])
             .collect(),
         force: FORCES.to_vec(),
+        parts: FORCES
+            .iter()
+            .map(|&f| ForceParts::split(f64::from(f), f64::from(f) - 1e-4))
+            .collect(),
+        overlap: (0..FORCES.len()).map(|i| 1e-6 * (i + 1) as f32).collect(),
         decimated: 0,
     });
     Frame {
         time: 0.1 * (k + 1) as f64,
         step: 1000 * (k + 1),
-        positions,
-        radii: vec![1.1e-3; n],
-        azimuthal_rate: RATES.to_vec(),
+        particles: ParticleFrame {
+            positions,
+            ids: (0..n as u32).map(|i| 100 + i).collect(),
+            azimuthal_rate: RATES.to_vec(),
+            speed: (0..n).map(|i| 1e-3 * i as f32).collect(),
+        },
         forces,
         profile: with_profile.then(profile),
+        fields: None,
         stats: Stats {
             kinetic_energy: 1e-6 * (k + 1) as f64,
             coordination: 4.5,
@@ -203,7 +215,20 @@ fn particles_carry_fig4_colours_and_true_radii() {
     let thresholds = rate_thresholds(0.01);
     for row in rows {
         assert_eq!(row.positions3d.as_ref().unwrap().len(), RATES.len());
-        assert_eq!(row.radii.as_deref(), Some(&[1.1e-3f32; 8][..]));
+        assert_eq!(row.radii, None, "radii are logged once, static");
+        // Hover values: the particle's id, azimuthal rate and speed.
+        assert_eq!(
+            row.values[values::PARTICLE_ID],
+            (100..108).map(f64::from).collect::<Vec<_>>()
+        );
+        for (i, (&got, &rate)) in row.values[values::AZIMUTHAL_RATE]
+            .iter()
+            .zip(&RATES)
+            .enumerate()
+        {
+            assert_eq!(got, f64::from(rate), "rate of particle {i}");
+        }
+        assert_eq!(row.values[values::SPEED][3], f64::from(3e-3f32));
         let colors = row.colors.as_ref().unwrap();
         let classes = row.class_ids.as_ref().unwrap();
         for (i, (&rate, &class)) in RATES.iter().zip(&EXPECTED_CLASSES).enumerate() {
@@ -212,6 +237,12 @@ fn particles_carry_fig4_colours_and_true_radii() {
             assert_eq!(usize::from(classes[i]), class, "class id of particle {i}");
         }
     }
+    let radii = rrd
+        .entity(paths::PARTICLES)
+        .static_rows()
+        .find_map(|r| r.radii.clone())
+        .expect("static radii");
+    assert_eq!(radii, vec![1.1e-3f32; 8]);
     // The legend: each class id named, in the viewer's annotation context of the particles.
     let legend = rrd
         .entity(paths::PARTICLES)
@@ -291,6 +322,39 @@ fn forces_are_split_by_sign_and_strength() {
             FORCE_WEAK
         ]
     );
+    // The Fig. 8 classes as class ids, named by the annotation context of `forces`.
+    assert_eq!(pos[0].class_ids.as_deref(), Some(&[0, 0, 0, 1, 0][..]));
+    // Mean |f| of the attractive ones is 3e-3: only −5e-3 is strong.
+    assert_eq!(neg[0].class_ids.as_deref(), Some(&[0, 2][..]));
+    let legend = rrd
+        .entity(paths::FORCES)
+        .static_rows()
+        .find_map(|r| r.annotations.clone())
+        .expect("an annotation context on forces");
+    assert_eq!(legend.len(), 3);
+    assert_eq!(
+        legend[2].1,
+        shearband::recording::style::FORCE_CLASS_LABELS[2]
+    );
+    // Per contact: the normal force, its parts (summing to the normal component of the
+    // contact force, here f − 1e-4 N), the overlap.
+    let v = &neg[0].values;
+    assert_eq!(
+        v[values::NORMAL_FORCE],
+        vec![f64::from(-1e-3f32), f64::from(-5e-3f32)]
+    );
+    assert_eq!(v[values::ELASTIC_PLASTIC], vec![0.0, 0.0]);
+    assert_eq!(v[values::COHESIVE], v[values::NORMAL_FORCE]);
+    for &visc in &v[values::VISCOUS] {
+        assert!((visc + 1e-4).abs() < 1e-9, "viscous {visc}");
+    }
+    assert_eq!(
+        v[values::OVERLAP],
+        vec![f64::from(6e-6f32), f64::from(7e-6f32)]
+    );
+    let p = &pos[0].values;
+    assert_eq!(p[values::ELASTIC_PLASTIC], p[values::NORMAL_FORCE]);
+    assert!(p[values::COHESIVE].iter().all(|&c| c == 0.0));
     let radii = pos[0].radii.as_ref().unwrap();
     assert!(radii[3] > radii[2] && radii[2] > radii[1] && radii[1] >= radii[0]);
     assert!(
@@ -470,7 +534,7 @@ fn big_frame(k: u64, n: usize, m: usize, rng: &mut Lcg) -> Frame {
         [r * t.cos(), r * t.sin(), 0.04 * rng.next()]
     };
     let positions: Vec<[f32; 3]> = (0..n).map(|_| point(rng)).collect();
-    let radii = (0..n).map(|_| 1e-3 + 0.2e-3 * rng.next()).collect();
+    let speed = (0..n).map(|_| 1e-2 * rng.next()).collect();
     let azimuthal_rate = (0..n).map(|_| 6e-3 * rng.next()).collect();
     let forces = (m > 0).then(|| {
         let start: Vec<[f32; 3]> = (0..m).map(|_| point(rng)).collect();
@@ -478,10 +542,15 @@ fn big_frame(k: u64, n: usize, m: usize, rng: &mut Lcg) -> Frame {
             .iter()
             .map(|p| [p[0] + 2e-3 * rng.next(), p[1], p[2]])
             .collect();
-        let force = (0..m).map(|_| 4e-3 * rng.next() - 1e-3).collect();
+        let force: Vec<f32> = (0..m).map(|_| 4e-3 * rng.next() - 1e-3).collect();
         ForceNetwork {
             start,
             end,
+            parts: force
+                .iter()
+                .map(|&f| ForceParts::split(f64::from(f), f64::from(f)))
+                .collect(),
+            overlap: vec![1e-6; m],
             force,
             decimated: 0,
         }
@@ -489,11 +558,15 @@ fn big_frame(k: u64, n: usize, m: usize, rng: &mut Lcg) -> Frame {
     Frame {
         time: 0.01 * (k + 1) as f64,
         step: 100 * (k + 1),
-        positions,
-        radii,
-        azimuthal_rate,
+        particles: ParticleFrame {
+            ids: (0..n as u32).collect(),
+            positions,
+            azimuthal_rate,
+            speed,
+        },
         forces,
         profile: None,
+        fields: None,
         stats: Stats::default(),
         particle_steps_per_second: 0.0,
     }

@@ -60,11 +60,25 @@ fn recording_of_a_cohesionless_run() {
     // One point per mobile particle in every frame, on increasing timelines.
     let rows: Vec<_> = rrd.entity("particles").temporal().collect();
     assert!(rows.len() >= 10, "{} particle frames", rows.len());
+    // The radii, which never change, once.
+    let radii: Vec<_> = rrd
+        .entity("particles")
+        .static_rows()
+        .filter_map(|r| r.radii.clone())
+        .collect();
+    assert_eq!(radii.len(), 1);
+    assert_eq!(radii[0].len(), mobile);
     let mut last = (f64::NEG_INFINITY, i64::MIN);
     for row in &rows {
         assert_eq!(row.positions3d.as_ref().unwrap().len(), mobile);
-        assert_eq!(row.radii.as_ref().unwrap().len(), mobile);
         assert_eq!(row.colors.as_ref().unwrap().len(), mobile);
+        // Hover values: distinct ids, speeds >= 0, one per point.
+        let mut ids = row.values["particle_id"].clone();
+        ids.sort_by(f64::total_cmp);
+        ids.dedup();
+        assert_eq!(ids.len(), mobile);
+        assert_eq!(row.values["azimuthal_rate_m_per_s"].len(), mobile);
+        assert!(row.values["speed_m_per_s"].iter().all(|&v| v >= 0.0));
         let (t, s) = (row.sim_time.unwrap(), row.step.unwrap());
         assert!(
             t > last.0 && s > last.1,
@@ -72,6 +86,67 @@ fn recording_of_a_cohesionless_run() {
             last.0
         );
         last = (t, s);
+    }
+    // The (r, z) fields: images of the bins (and the colour bar) from the start of the
+    // averaging window, every frame after it; the band's rows drawn over ω/Ω.
+    for q in ["omega", "volume_fraction", "pressure"] {
+        let images: Vec<_> = rrd
+            .entity(&format!("fields/{q}/image"))
+            .temporal()
+            .filter_map(|r| r.image_size)
+            .collect();
+        assert!(images.len() >= 4, "{q}: {} images", images.len());
+        assert!(
+            images
+                .iter()
+                .all(|&s| s == images[0] && s[0] > 3 && s[1] > 1)
+        );
+        let bar = rrd
+            .entity(&format!("fields/{q}/bar"))
+            .temporal()
+            .last()
+            .unwrap();
+        assert_eq!(bar.labels.as_ref().unwrap().len(), 2);
+    }
+    // The layout: the 3D views open on an eye outside the cell, looking at its middle.
+    let eyes: Vec<_> = rrd
+        .blueprint
+        .iter()
+        .filter(|(p, _)| p.ends_with("EyeControls3D"))
+        .flat_map(|(_, e)| {
+            e.rows
+                .iter()
+                .filter_map(|r| Some((r.positions3d.clone()?, r.look_target?)))
+        })
+        .collect();
+    assert_eq!(eyes.len(), 2, "two 3D views with an eye");
+    for (eye, target) in eyes {
+        let [x, y, z] = eye[0];
+        assert!(
+            y < 0.0 && z > target[2],
+            "eye at {eye:?}, looking at {target:?}"
+        );
+        // Looking at the middle of the wedge's gap from further away than the cell is large.
+        let r = (target[0] * target[0] + target[1] * target[1]).sqrt() as f64;
+        assert!(r > 0.2 * outer && r < outer, "target {target:?}");
+        let d =
+            ((x - target[0]).powi(2) + (y - target[1]).powi(2) + (z - target[2]).powi(2)).sqrt();
+        assert!(f64::from(d) > outer, "eye {d} m from its target");
+    }
+    let views: Vec<String> = rrd
+        .blueprint
+        .values()
+        .flat_map(|e| e.rows.iter().filter_map(|r| r.text.clone()))
+        .collect();
+    for name in [
+        "particles (Fig. 4 classes)",
+        "force network (Fig. 8)",
+        "ω/Ω(r, z) with Rc ± W (Figs. 5-7)",
+    ] {
+        assert!(
+            views.iter().any(|v| v == name),
+            "no view {name:?} in {views:?}"
+        );
     }
     // No adhesion, no attractive contact: the negative network stays empty.
     let negative: usize = rrd
@@ -118,6 +193,19 @@ fn cohesion_fills_both_networks() {
             .map(|r| r.strips3d.as_ref().map_or(0, Vec::len))
             .sum();
         assert!(segments > 0, "{sign} is empty with kc = 100");
+        // The parts of each contact's normal force: elastic-plastic >= 0 and cohesive <= 0
+        // add up to the hysteretic force f; f < 0 only where cohesive.
+        for row in rrd.entity(sign).temporal() {
+            let v = &row.values;
+            let f = &v["normal_force_N"];
+            assert_eq!(f.len(), row.strips3d.as_ref().unwrap().len());
+            for k in 0..f.len() {
+                let (ep, coh) = (v["elastic_plastic_force_N"][k], v["cohesive_force_N"][k]);
+                assert!(ep >= 0.0 && coh <= 0.0);
+                assert_eq!(ep + coh, f[k]);
+                assert!(v["overlap_m"][k] > 0.0);
+            }
+        }
     }
     let attractive = rrd.entity("stats/attractive_fraction").scalar_series();
     assert!(attractive.iter().any(|(_, _, f)| *f > 0.0));

@@ -1,6 +1,8 @@
 //! Reads an `.rrd` back with Rerun's own decoder into plain values tests can assert on.
 //!
-//! Only the recording store is kept (the blueprint store is counted, not decoded). Rows of an
+//! The recording store is decoded into [`Rrd::entities`], the blueprint store (the layout)
+//! into [`Rrd::blueprint`]. Components without a type (Rerun's `AnyValues`: the per-instance
+//! values) are read as numbers into [`Row::values`]. Rows of an
 //! entity are sorted by row id, i.e. in logging order. Decoding stops at the first error (a
 //! writer killed mid-run leaves a truncated file): what was decoded up to there is returned,
 //! the error (if any) is kept in [`Rrd::error`] and [`Rrd::complete`] is false. A file cut
@@ -16,7 +18,8 @@ use rerun::components::{
     AnnotationContext, ClassId, Color, LineStrip2D, LineStrip3D, Position2D, Position3D, Radius,
     Scalar, Text,
 };
-use rerun::external::arrow::array::{Array as _, ArrayRef};
+use rerun::external::arrow::array::{Array as _, ArrayRef, AsArray as _};
+use rerun::external::arrow::datatypes::{DataType, Float32Type, Float64Type, UInt32Type};
 use rerun::log::{Chunk, LogMsg, RowId};
 use rerun::{Loggable, StoreKind};
 
@@ -50,6 +53,12 @@ pub struct Row {
     pub class_ids: Option<Vec<u16>>,
     /// An annotation context's classes: (class id, label).
     pub annotations: Option<Vec<(u16, String)>>,
+    /// Untyped components (f32, f64 or u32 columns) by name, as f64.
+    pub values: BTreeMap<String, Vec<f64>>,
+    /// Where a 3D eye looks (`EyeControls3D:look_target`; its position is in `positions3d`).
+    pub look_target: Option<[f32; 3]>,
+    /// Width and height of an image (`Image:format`).
+    pub image_size: Option<[u32; 2]>,
 }
 
 impl Row {
@@ -99,6 +108,8 @@ pub struct Rrd {
     pub entities: BTreeMap<String, EntityData>,
     /// Chunks of the blueprint store (the default layout), not decoded.
     pub blueprint_chunks: usize,
+    /// The blueprint store's entities (views, containers, panels), decoded as the recording's.
+    pub blueprint: BTreeMap<String, EntityData>,
     /// Application id of the recording store, if its store info was read.
     pub application_id: Option<String>,
     /// Recording id of the recording store, if its store info was read.
@@ -165,10 +176,6 @@ pub fn read_rrd(path: &Path) -> anyhow::Result<Rrd> {
                 }
             }
             LogMsg::ArrowMsg(store_id, arrow) => {
-                if store_id.kind() != StoreKind::Recording {
-                    out.blueprint_chunks += 1;
-                    continue;
-                }
                 let chunk = match Chunk::from_arrow_msg(&arrow) {
                     Ok(c) => c,
                     Err(e) => {
@@ -176,7 +183,12 @@ pub fn read_rrd(path: &Path) -> anyhow::Result<Rrd> {
                         break;
                     }
                 };
-                add_chunk(&mut out.entities, &chunk);
+                if store_id.kind() == StoreKind::Recording {
+                    add_chunk(&mut out.entities, &chunk);
+                } else {
+                    out.blueprint_chunks += 1;
+                    add_chunk(&mut out.blueprint, &chunk);
+                }
             }
             LogMsg::BlueprintActivationCommand(_) => {}
         }
@@ -232,6 +244,9 @@ fn add_chunk(entities: &mut BTreeMap<String, EntityData>, chunk: &Chunk) {
             row.components.push(identifier.clone());
             let values = list.value(i);
             match (ty.as_str(), field.as_str()) {
+                ("Position3D", "look_target") => {
+                    row.look_target = decode::<Position3D>(&values).first().map(|p| p.0.0)
+                }
                 ("Position3D", _) => {
                     row.positions3d = Some(
                         decode::<Position3D>(&values)
@@ -298,6 +313,43 @@ fn add_chunk(entities: &mut BTreeMap<String, EntityData>, chunk: &Chunk) {
                     row.text = decode::<Text>(&values)
                         .first()
                         .map(|t| t.as_str().to_owned())
+                }
+                ("Name", _) => {
+                    row.text = decode::<Text>(&values)
+                        .first()
+                        .map(|t| t.as_str().to_owned())
+                }
+                ("ImageFormat", _) => {
+                    row.image_size = decode::<rerun::components::ImageFormat>(&values)
+                        .first()
+                        .map(|f| [f.0.width, f.0.height])
+                }
+                ("", _) => {
+                    let numbers: Option<Vec<f64>> = match values.data_type() {
+                        DataType::Float32 => Some(
+                            values
+                                .as_primitive::<Float32Type>()
+                                .values()
+                                .iter()
+                                .map(|&v| f64::from(v))
+                                .collect(),
+                        ),
+                        DataType::Float64 => {
+                            Some(values.as_primitive::<Float64Type>().values().to_vec())
+                        }
+                        DataType::UInt32 => Some(
+                            values
+                                .as_primitive::<UInt32Type>()
+                                .values()
+                                .iter()
+                                .map(|&v| f64::from(v))
+                                .collect(),
+                        ),
+                        _ => None,
+                    };
+                    if let Some(v) = numbers {
+                        row.values.insert(identifier.clone(), v);
+                    }
                 }
                 ("Text", "labels") => {
                     row.labels = Some(
