@@ -531,7 +531,61 @@ fn a_web_run_serves_the_viewer_saves_the_stream_and_serves_on_until_ctrl_c() {
         rrd.entity("particles").temporal().count() > 0,
         "frames saved"
     );
+    stream_delivers_the_saved_frames(grpc_port, &dir, &rrd);
     signal(&child, "-INT");
     let status = child.wait().unwrap();
     assert!(status.success(), "{status}");
+}
+
+/// The gRPC stream that the web page reads delivers the run's frames: Rerun's own client
+/// (`rerun download`, from the Python SDK's `rerun-sdk`) pulls it into a file, whose last
+/// particle frame equals the saved recording's. Skipped (said) without the `rerun` command,
+/// unless `SHEARBAND_REQUIRE_PY=1`.
+fn stream_delivers_the_saved_frames(
+    grpc_port: u16,
+    dir: &std::path::Path,
+    saved: &crate::common::rrd::Rrd,
+) {
+    let out = dir.join("downloaded");
+    let url = format!("rerun+http://127.0.0.1:{grpc_port}/proxy");
+    let spawned = Command::new("rerun")
+        .args(["download", &url, "-o", out.to_str().unwrap()])
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn();
+    let mut client = match spawned {
+        Ok(c) => c,
+        Err(e) => {
+            assert!(
+                std::env::var("SHEARBAND_REQUIRE_PY").as_deref() != Ok("1"),
+                "SHEARBAND_REQUIRE_PY=1, but the `rerun` command cannot start: {e}"
+            );
+            eprintln!("skipped: no `rerun` command to read the gRPC stream ({e})");
+            return;
+        }
+    };
+    let last = |rrd: &crate::common::rrd::Rrd| {
+        rrd.entity("particles")
+            .temporal()
+            .filter_map(|r| Some((r.step?, r.positions3d.clone()?)))
+            .last()
+    };
+    let want = last(saved).expect("a saved frame");
+    let t0 = Instant::now();
+    let mut got = None;
+    // The stream goes on (the viewer serves on): read the file as it grows.
+    while t0.elapsed() < Duration::from_secs(120) && got.as_ref() != Some(&want) {
+        std::thread::sleep(Duration::from_millis(500));
+        let file = std::fs::read_dir(&out)
+            .ok()
+            .and_then(|mut d| d.find_map(|e| e.ok().map(|e| e.path())));
+        if let Some(rrd) = file.and_then(|f| read_rrd(&f).ok()) {
+            got = last(&rrd);
+        }
+    }
+    let _ = client.kill();
+    let _ = client.wait();
+    let got = got.expect("the stream delivered no particle frame");
+    assert_eq!(got.0, want.0, "last step streamed");
+    assert_eq!(got.1, want.1, "last frame's positions");
 }
