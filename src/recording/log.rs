@@ -93,8 +93,8 @@ pub mod paths {
     pub const RESULTS_FIGURES: &str = "results/figures";
     /// The time-averaged (r, z) fields, one 2D space each under `fields/<quantity>`
     /// ([`super::Quantity::name`]): `image` (one pixel a bin, r to the right, z up, a colour
-    /// bar on the right), `bar` (the bar's end values as labels), and on ω/Ω `band` (Rc(z),
-    /// Rc ± W(z) of eq. 5 per row).
+    /// bar on the right), `bar` (the bar's end values as labels) and `band` (Rc(z) and
+    /// Rc ± W(z) of eq. 5 fitted to each row of ω/Ω).
     pub const FIELDS: &str = "fields";
 }
 
@@ -358,8 +358,11 @@ pub fn layout(eye: Option<Eye>) -> Node {
 /// The field images and their tab titles.
 const FIELD_TABS: [(Quantity, &str); 3] = [
     (Quantity::Omega, "ω/Ω(r, z) with Rc ± W (Figs. 5-7)"),
-    (Quantity::VolumeFraction, "volume fraction φ(r, z)"),
-    (Quantity::Pressure, "pressure p(r, z) [Pa]"),
+    (
+        Quantity::VolumeFraction,
+        "volume fraction φ(r, z) with Rc ± W",
+    ),
+    (Quantity::Pressure, "pressure p(r, z) [Pa] with Rc ± W"),
 ];
 
 /// Points of an arc of radius `r` at height `z` over the wedge [0, Θ] (a closed circle for the
@@ -709,9 +712,26 @@ fn log_profile(
     Ok(())
 }
 
-/// Logs the field images of the averaging window so far, the band's rows over ω/Ω and the
-/// colour bars' end values.
+/// Logs the field images of the averaging window so far, each with the band's rows drawn
+/// over it and its colour bar's end values.
 fn log_fields(rec: &RecordingStream, s: &FieldSnapshot) -> anyhow::Result<()> {
+    let rows = field_images::band_rows(s);
+    let line = |f: &dyn Fn(&crate::measure::profile::BandFit) -> f64| -> Vec<[f32; 2]> {
+        rows.iter()
+            .map(|(z, fit)| field_images::pixel(&s.grid, f(fit), *z))
+            .collect()
+    };
+    let band = LineStrips2D::new([
+        line(&|b| b.rc),
+        line(&|b| b.rc - b.width),
+        line(&|b| b.rc + b.width),
+    ])
+    .with_colors([style::BAND_CENTRE, style::BAND_EDGE, style::BAND_EDGE])
+    .with_radii([
+        Radius::new_ui_points(2.0),
+        Radius::new_ui_points(1.0),
+        Radius::new_ui_points(1.0),
+    ]);
     for q in Quantity::ALL {
         let img = field_images::image(s, q);
         let base = format!("{}/{}", paths::FIELDS, q.name());
@@ -731,27 +751,8 @@ fn log_fields(rec: &RecordingStream, s: &FieldSnapshot) -> anyhow::Result<()> {
                 .with_radii([Radius::new_ui_points(1.0)])
                 .with_show_labels(true),
         )?;
+        rec.log(format!("{base}/band"), &band)?;
     }
-    let rows = field_images::band_rows(s);
-    let line = |f: &dyn Fn(&crate::measure::profile::BandFit) -> f64| -> Vec<[f32; 2]> {
-        rows.iter()
-            .map(|(z, fit)| field_images::pixel(&s.grid, f(fit), *z))
-            .collect()
-    };
-    rec.log(
-        format!("{}/{}/band", paths::FIELDS, Quantity::Omega.name()),
-        &LineStrips2D::new([
-            line(&|b| b.rc),
-            line(&|b| b.rc - b.width),
-            line(&|b| b.rc + b.width),
-        ])
-        .with_colors([style::BAND_CENTRE, style::BAND_EDGE, style::BAND_EDGE])
-        .with_radii([
-            Radius::new_ui_points(2.0),
-            Radius::new_ui_points(1.0),
-            Radius::new_ui_points(1.0),
-        ]),
-    )?;
     Ok(())
 }
 

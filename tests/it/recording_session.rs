@@ -107,6 +107,16 @@ fn recording_of_a_cohesionless_run() {
             .last()
             .unwrap();
         assert_eq!(bar.labels.as_ref().unwrap().len(), 2);
+        let band = rrd
+            .entity(&format!("fields/{q}/band"))
+            .temporal()
+            .last()
+            .unwrap();
+        assert_eq!(
+            band.strips2d.as_ref().unwrap().len(),
+            3,
+            "Rc, Rc − W, Rc + W"
+        );
     }
     // The layout: the 3D views open on an eye outside the cell, looking at its middle.
     let eyes: Vec<_> = rrd
