@@ -17,6 +17,7 @@ pub mod forces;
 pub mod geometry;
 pub mod integrator;
 pub mod lanes;
+pub mod lecture;
 pub mod local;
 pub mod measure;
 pub mod neighbor;

@@ -252,6 +252,9 @@ pub struct PaperRow {
     pub gamma: Option<f64>,
 }
 
+/// The nine kc values of the paper's Table I [N/m]: [`table_one`] has a row for each.
+pub const TABLE_ONE_KC: [f64; 9] = [0.0, 5.0, 10.0, 25.0, 33.0, 50.0, 75.0, 100.0, 200.0];
+
 /// The paper's Table I row for a kc (N/m); kc = 200 (Bo = 4.86) has only Bo.
 pub fn table_one(kc: f64) -> Option<PaperRow> {
     // kc, Bo, A1, A2, H, β, W_top, γ
@@ -428,6 +431,13 @@ pub fn runs_dir(dir: &Path, kc: f64) -> PathBuf {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn every_table_one_kc_has_its_row() {
+        for kc in TABLE_ONE_KC {
+            assert!(table_one(kc).is_some(), "kc = {kc}");
+        }
+    }
 
     #[test]
     fn settings_parse_and_slug() {

@@ -17,7 +17,8 @@ pub fn interactive(args: &RunArgs) -> anyhow::Result<()> {
         )
         .into());
     }
-    let (mut session, outputs) = open_session(args, false)?;
+    let (session, outputs) = open_session(args, false)?;
+    let mut session = session.with_reset_point();
     eprintln!("ready: {}", session.status());
     for line in std::io::stdin().lock().lines() {
         let line = line?;

@@ -7,6 +7,7 @@ mod check;
 mod collect;
 mod contact;
 mod interactive;
+mod lecture;
 mod open;
 mod plan;
 mod prepare;
@@ -35,8 +36,11 @@ pub enum Command {
     /// Run a preset: prepare (or load) the settled bed, then shear it.
     Run(args::RunArgs),
     /// Keep one settled bed in memory and read commands from stdin:
-    /// `set kc X`, `set omega X`, `run T`, `status`, `save PATH`, `quit`.
+    /// `set kc X`, `set omega X`, `run T`, `pause`, `reset`, `status`, `save PATH`, `quit`.
     Interactive(args::RunArgs),
+    /// Keep one settled bed in memory and serve one page: Rerun's web viewer beside
+    /// controls (kc, Ω, run, pause, reset) that send `interactive`'s commands. Ctrl-C ends it.
+    Lecture(lecture::LectureArgs),
     /// Prepare and save the settled bed of a preset.
     Prepare(prepare::PrepareArgs),
     /// Print the force-overlap curve of one contact as CSV (Fig. 1 of the paper).
@@ -72,6 +76,7 @@ pub fn dispatch(command: Command) -> anyhow::Result<()> {
     match command {
         Command::Run(a) => run::run(&a),
         Command::Interactive(a) => interactive::interactive(&a),
+        Command::Lecture(a) => lecture::lecture(&a),
         Command::Prepare(a) => prepare::prepare(a),
         Command::Contact(a) => contact::contact(a),
         Command::Bench(a) => bench::bench(a),

@@ -12,6 +12,13 @@ pub enum Control {
     SetOmega(f64),
     /// `run T`: shear for T simulated seconds.
     Run(f64),
+    /// `pause`: stop the run in progress after its current step. The session's stop flag
+    /// ([`super::Session::with_stop_flag`]) carries it, set by a channel that reads commands
+    /// while a run goes on (`shearband lecture`); applied between runs it changes nothing.
+    Pause,
+    /// `reset`: back to the state the session started from (the settled bed), keeping the
+    /// parameters; the clock runs on and the next run starts a new segment.
+    Reset,
     /// `status`: one line about the state.
     Status,
     /// `save PATH`: write the current state.
@@ -46,12 +53,14 @@ impl Control {
                 }
                 Ok(Control::Run(v))
             }
+            ["pause"] => Ok(Control::Pause),
+            ["reset"] => Ok(Control::Reset),
             ["status"] => Ok(Control::Status),
             ["save", path] => Ok(Control::Save(PathBuf::from(path))),
             ["quit"] | ["exit"] => Ok(Control::Quit),
             [] => Err("empty command".into()),
             _ => Err(format!(
-                "unknown command {line:?}; expected: set kc X | set omega X | run T | status | save PATH | quit"
+                "unknown command {line:?}; expected: set kc X | set omega X | run T | pause | reset | status | save PATH | quit"
             )),
         }
     }
@@ -67,5 +76,50 @@ fn number(w: Option<&&str>, what: &str) -> Result<f64, String> {
         Ok(v)
     } else {
         Err(format!("{what}: {w} is not finite"))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_command_parses() {
+        let cases = [
+            ("set kc 200", Control::SetKc(200.0)),
+            ("set omega 0.02", Control::SetOmega(0.02)),
+            ("  run   2 ", Control::Run(2.0)),
+            ("pause", Control::Pause),
+            ("reset", Control::Reset),
+            ("status", Control::Status),
+            ("save a.state", Control::Save("a.state".into())),
+            ("quit", Control::Quit),
+            ("exit", Control::Quit),
+        ];
+        for (line, want) in cases {
+            assert_eq!(Control::parse(line), Ok(want), "{line:?}");
+        }
+    }
+
+    #[test]
+    fn bad_lines_name_the_command_and_the_allowed_range() {
+        let cases = [
+            ("set kc -1", "set kc: -1 must be >= 0 N/m"),
+            ("set kc abc", "set kc: \"abc\" is not a number"),
+            ("set kc", "set kc: missing value"),
+            ("set omega inf", "set omega: inf is not finite"),
+            ("run 0", "run: 0 must be > 0 simulated seconds"),
+            ("", "empty command"),
+        ];
+        for (line, want) in cases {
+            assert_eq!(Control::parse(line), Err(want.to_string()), "{line:?}");
+        }
+        for line in ["pause now", "reset 2", "fly away", "set kc 1 2"] {
+            let e = Control::parse(line).unwrap_err();
+            assert!(
+                e.starts_with("unknown command") && e.contains("pause | reset"),
+                "{e}"
+            );
+        }
     }
 }

@@ -132,10 +132,15 @@ impl Link {
     }
 }
 
+/// The label of a segment run under `p`, in the recording and on a control page.
+pub(super) fn segment_label(p: &Params) -> String {
+    format!("kc={} N/m, omega={} rev/s", p.material.kc, p.drive.omega)
+}
+
 /// The recording's document of a segment: its parameters and where it starts.
 fn segment(p: &Params, sim: &Simulation) -> Segment {
     let d = p.derived();
-    let label = format!("kc={} N/m, omega={} rev/s", p.material.kc, p.drive.omega);
+    let label = segment_label(p);
     let markdown = format!(
         "# Run segment: {label}\n\n\
          | parameter | value |\n|---|---|\n\

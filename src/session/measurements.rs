@@ -81,6 +81,12 @@ impl Measurements {
         })
     }
 
+    /// Forgets the latest band fit and scalars (the state they described is gone).
+    pub fn forget_latest(&mut self) {
+        self.band = None;
+        self.stats = Stats::default();
+    }
+
     pub fn band(&self) -> Option<BandFit> {
         self.band
     }

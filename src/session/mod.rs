@@ -2,7 +2,8 @@
 //! (kc, Ω) may change in between, with frames streamed to a recorder.
 //!
 //! `shearband run` is a session with one segment; `shearband interactive` reads
-//! [`Control`] lines from stdin; tests drive [`Session::apply`] directly. The session holds
+//! [`Control`] lines from stdin, `shearband lecture` from HTTP requests ([`crate::lecture`]);
+//! tests drive [`Session::apply`] directly. The session holds
 //! the state and its parameters; when it stops between steps is its [`schedule`], what it
 //! measures at every frame its [`measurements`], and what it sends to the recorder its
 //! [`link`].
@@ -10,6 +11,7 @@
 mod control;
 mod link;
 mod measurements;
+mod readout;
 mod schedule;
 mod summary;
 
@@ -22,6 +24,7 @@ use anyhow::Context;
 
 pub use control::Control;
 pub(crate) use measurements::surface_profile;
+pub use readout::{Readout, ReadoutFeed, SegmentInfo};
 pub use summary::Summary;
 
 use crate::export::Series;
@@ -55,6 +58,12 @@ pub struct Session {
     /// The simulation's rebuild count when the session took it (a saved state carries its
     /// count, settling included).
     rebuilds_at_start: u64,
+    /// The state `reset` goes back to ([`Session::with_reset_point`]).
+    reset_point: Option<Simulation>,
+    /// The segments begun so far.
+    segments: Vec<SegmentInfo>,
+    /// Where the readout goes at every frame and command ([`Session::with_readout`]).
+    readout: Option<ReadoutFeed>,
 }
 
 impl Session {
@@ -123,6 +132,9 @@ impl Session {
             ceiling,
             started: Instant::now(),
             rebuilds_at_start,
+            reset_point: None,
+            segments: Vec::new(),
+            readout: None,
         }
     }
 
@@ -149,6 +161,21 @@ impl Session {
     /// Stops a run after the current step once `flag` is set (by a signal handler).
     pub fn with_stop_flag(mut self, flag: Arc<AtomicBool>) -> Self {
         self.schedule.stop = Some(flag);
+        self
+    }
+
+    /// Keeps a copy of the state as it is now (the settled bed, or the checkpoint resumed)
+    /// for `reset`; a run that never resets does without the copy.
+    pub fn with_reset_point(mut self) -> Self {
+        self.reset_point = Some(self.sim.clone());
+        self
+    }
+
+    /// Publishes the [`Readout`] to `feed` now, after every command and at every frame
+    /// (a reader sees a run progress while it holds the session).
+    pub fn with_readout(mut self, feed: ReadoutFeed) -> Self {
+        self.readout = Some(feed);
+        self.publish();
         self
     }
 
@@ -216,6 +243,12 @@ impl Session {
 
     /// Applies one control command; Ok carries the one-line reply. Errors change nothing.
     pub fn apply(&mut self, command: Control) -> Result<String, String> {
+        let reply = self.apply_quietly(command);
+        self.publish();
+        reply
+    }
+
+    fn apply_quietly(&mut self, command: Control) -> Result<String, String> {
         match command {
             Control::SetKc(kc) => {
                 self.change_params(|p| p.material.kc = kc)?;
@@ -226,13 +259,42 @@ impl Session {
                 Ok(format!("omega = {omega} rev/s from the next run"))
             }
             Control::Run(t) => {
-                self.run_for(t).map_err(|e| format!("{e:#}"))?;
-                Ok(self.status())
+                // A pause given before this run is not this run's.
+                self.schedule.clear_stop();
+                let done = self.run_for(t).map_err(|e| format!("{e:#}"))?;
+                self.schedule.clear_stop();
+                Ok(if done {
+                    self.status()
+                } else {
+                    format!("paused: {}", self.status())
+                })
             }
+            Control::Pause => Ok("nothing to pause: no run in progress".into()),
+            Control::Reset => self.reset(),
             Control::Status => Ok(self.status()),
             Control::Save(path) => self.save(&path),
             Control::Quit => Ok("bye".into()),
         }
+    }
+
+    /// `reset`: the state of [`Session::with_reset_point`] again, with the clock, step
+    /// count and rebuild count running on (the recording's timelines stay in order); the
+    /// parameters stay, and the next run begins a new segment with a fresh profile.
+    fn reset(&mut self) -> Result<String, String> {
+        let Some(point) = &self.reset_point else {
+            return Err("reset: this session keeps no state to go back to".into());
+        };
+        let (time, steps, rebuilds) = (self.sim.time, self.sim.steps, self.sim.rebuilds);
+        self.sim = point.clone();
+        self.sim.time = time;
+        self.sim.steps = steps;
+        self.sim.rebuilds = rebuilds;
+        self.measurements.forget_latest();
+        self.params_changed = true;
+        self.new_segment = true;
+        Ok(format!(
+            "reset to the settled bed at t = {time:.3} s; the next run starts a new segment"
+        ))
     }
 
     /// `save PATH`: the state, never over an existing file.
@@ -286,7 +348,36 @@ impl Session {
             self.params_changed = false;
         }
         self.link.begin_segment(&self.params, &self.sim);
+        self.segments.push(SegmentInfo {
+            label: link::segment_label(&self.params),
+            kc: self.params.material.kc,
+            omega: self.params.drive.omega,
+            start_time: self.sim.time,
+        });
         self.new_segment = false;
+    }
+
+    /// The session in numbers (what [`Session::with_readout`] publishes).
+    pub fn readout(&self) -> Readout {
+        let band = self.band();
+        Readout {
+            time: self.sim.time,
+            kc: self.params.material.kc,
+            omega: self.params.drive.omega,
+            bond_number: self.measurements.stats().bond_number,
+            band_position_mm: band.map(|b| (self.sim.cell.split_radius - b.rc) * 1e3),
+            band_width_mm: band.map(|b| b.width * 1e3),
+            segments: self.segments.clone(),
+            status: self.status(),
+        }
+    }
+
+    fn publish(&self) {
+        if let Some(feed) = &self.readout
+            && let Ok(mut r) = feed.lock()
+        {
+            *r = self.readout();
+        }
     }
 
     /// Shears for `duration` simulated seconds; see [`Session::run_until`].
@@ -351,6 +442,7 @@ impl Session {
         };
         self.link.frame(&self.sim, &self.params, measured);
         self.schedule.frames += 1;
+        self.publish();
         Ok(())
     }
 

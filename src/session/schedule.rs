@@ -51,6 +51,13 @@ impl Schedule {
             .is_some_and(|f| f.load(Ordering::Relaxed))
     }
 
+    /// Clears the stop flag (a run starts unpaused).
+    pub fn clear_stop(&self) {
+        if let Some(f) = &self.stop {
+            f.store(false, Ordering::Relaxed);
+        }
+    }
+
     /// The steps up to the next frame (every `every` steps), checkpoint or `target`, run in
     /// one stretch (the steps in between fuse their passes), and at most [`STOP_POLL`].
     pub fn stretch(&self, sim: &Simulation, every: u64, target: u64, checkpoint_every: f64) -> u64 {
