@@ -13,6 +13,7 @@ mod export;
 mod fields;
 mod figures;
 mod hostile_states;
+mod lecture;
 mod neighbors;
 mod outputs;
 mod periodic;
