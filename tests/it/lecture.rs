@@ -436,3 +436,58 @@ fn the_page_steers_the_session_from_headless_chromium() {
         docs[0]
     );
 }
+
+/// `reset` and `pause` as `interactive` applies them: pause between runs changes nothing;
+/// reset brings back the settled bed with the clock running on and begins a new segment;
+/// the readout follows; a session that kept no state refuses reset.
+#[test]
+fn reset_brings_back_the_settled_bed_and_pause_between_runs_changes_nothing() {
+    use shearband::session::{ReadoutFeed, Session};
+    let params = scene::tiny_params();
+    let (bed, _) = shearband::prepare::prepare_bed(&params);
+    let settled = bed.particles.clone();
+    let mut plain = Session::new(params.clone(), bed.clone(), None, None);
+    assert_eq!(
+        plain.apply(Control::Reset),
+        Err("reset: this session keeps no state to go back to".into())
+    );
+    let feed = ReadoutFeed::default();
+    let mut session = Session::new(params, bed, None, None)
+        .with_reset_point()
+        .with_readout(feed.clone());
+    assert_eq!(
+        session.apply(Control::Pause),
+        Ok("nothing to pause: no run in progress".into())
+    );
+    assert_eq!(session.sim.time, 0.0);
+    session.apply(Control::SetKc(200.0)).unwrap();
+    session.apply(Control::Run(0.01)).unwrap();
+    let (t, steps) = (session.sim.time, session.sim.steps);
+    assert!(
+        session.sim.particles.pos != settled.pos,
+        "the run moved the bed"
+    );
+    let ran = feed.lock().unwrap().clone();
+    assert_eq!(ran.time, t);
+    assert!(ran.bond_number > 1.0, "kc = 200: Bo = {}", ran.bond_number);
+
+    let reply = session.apply(Control::Reset).unwrap();
+    assert!(reply.starts_with("reset to the settled bed"), "{reply}");
+    assert_eq!((session.sim.time, session.sim.steps), (t, steps));
+    assert_eq!(session.sim.particles.pos, settled.pos);
+    assert_eq!(session.sim.particles.vel, settled.vel);
+    let reset = feed.lock().unwrap().clone();
+    assert_eq!((reset.time, reset.bond_number), (t, 0.0));
+    assert_eq!((reset.band_position_mm, reset.band_width_mm), (None, None));
+    assert_eq!(reset.kc, 200.0, "parameters stay");
+
+    session.apply(Control::Run(0.01)).unwrap();
+    let after = feed.lock().unwrap().clone();
+    let starts: Vec<(f64, f64)> = after
+        .segments
+        .iter()
+        .map(|s| (s.kc, s.start_time))
+        .collect();
+    assert_eq!(starts, vec![(200.0, 0.0), (200.0, t)]);
+    assert!(after.bond_number > 1.0, "Bo = {}", after.bond_number);
+}
