@@ -491,3 +491,21 @@ fn reset_brings_back_the_settled_bed_and_pause_between_runs_changes_nothing() {
     assert_eq!(starts, vec![(200.0, 0.0), (200.0, t)]);
     assert!(after.bond_number > 1.0, "Bo = {}", after.bond_number);
 }
+
+/// A bind address that is not one is refused before anything runs: exit 2, naming the
+/// option and what it takes.
+#[test]
+fn a_bad_bind_address_exits_2_naming_the_option() {
+    let dir = scene::scratch("lecture-bad-bind");
+    let out = crate::common::bin::shearband(&dir, &["lecture", "--bind", "lecture-hall"]);
+    assert_eq!(out.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        stderr.contains("'--bind <ADDR>'") && stderr.contains("invalid IP address"),
+        "{stderr}"
+    );
+    assert!(
+        !dir.join("recordings").exists(),
+        "nothing prepared or written"
+    );
+}
