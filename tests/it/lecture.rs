@@ -509,3 +509,80 @@ fn a_bad_bind_address_exits_2_naming_the_option() {
         "nothing prepared or written"
     );
 }
+
+/// The selenium script of the token test: opens the lecturer's URL, then the room's in a
+/// new window (its own session storage), and prints what each page shows as JSON.
+const BROWSER_TOKEN: &str = r#"
+import json, shutil, sys
+from selenium import webdriver
+from selenium.webdriver.common.by import By
+from selenium.webdriver.support.ui import WebDriverWait
+
+steer_url, watch_url = sys.argv[1], sys.argv[2]
+options = webdriver.ChromeOptions()
+for a in ["--headless=new", "--no-sandbox", "--disable-dev-shm-usage", "--window-size=1280,720",
+          "--use-angle=swiftshader", "--enable-unsafe-swiftshader"]:
+    options.add_argument(a)
+options.binary_location = shutil.which("chromium")
+service = webdriver.ChromeService(executable_path=shutil.which("chromedriver"))
+driver = webdriver.Chrome(options=options, service=service)
+seen = {}
+try:
+    wait = WebDriverWait(driver, 300, poll_frequency=0.2)
+    text = lambda i: driver.find_element(By.ID, i).text
+    for name, url in [("lecturer", steer_url), ("watcher", watch_url)]:
+        if name == "watcher":
+            driver.switch_to.new_window("window")
+        driver.get(url)
+        wait.until(lambda d: d.find_elements(By.ID, "kc-200") and text("ro-time") != "–")
+        seen[name] = {"url": driver.current_url, "mode": text("mode"),
+                      "run_enabled": driver.find_element(By.ID, "run").is_enabled(),
+                      "kc_enabled": driver.find_element(By.ID, "kc-200").is_enabled()}
+    print(json.dumps(seen))
+finally:
+    driver.quit()
+"#;
+
+/// The lecturer's page and a watcher's in headless Chromium, on a non-loopback bind: the
+/// lecturer's page steers and takes the token out of its address bar; a page without the
+/// token says it watches, with its controls disabled.
+#[test]
+fn a_page_without_the_token_watches_and_the_lecturers_hides_it() {
+    if !browser_available() {
+        return;
+    }
+    let dir = scene::scratch("lecture-token-browser");
+    let lecture = Lecture::start(&dir, "0.0.0.0");
+    let token = lecture.url().split_once("?token=").unwrap().1.to_string();
+    let page = format!("http://127.0.0.1:{}/", lecture.port);
+    let out = Command::new("python3")
+        .args(["-c", BROWSER_TOKEN, &format!("{page}?token={token}"), &page])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let seen: Value = serde_json::from_slice(&out.stdout).unwrap();
+    let (lecturer, watcher) = (&seen["lecturer"], &seen["watcher"]);
+    assert_eq!(
+        lecturer["url"],
+        page.as_str(),
+        "the token left the address bar: {seen}"
+    );
+    assert_eq!(lecturer["mode"], "steering", "{seen}");
+    assert_eq!(lecturer["run_enabled"], true, "{seen}");
+    assert!(
+        watcher["mode"].as_str().unwrap().starts_with("watching"),
+        "{seen}"
+    );
+    assert_eq!(watcher["run_enabled"], false, "{seen}");
+    assert_eq!(watcher["kc_enabled"], false, "{seen}");
+    let state = lecture.state(&format!("?token={token}"));
+    assert_eq!(
+        state["readout"]["time"].as_f64(),
+        Some(0.0),
+        "nothing ran: {state}"
+    );
+}
