@@ -887,23 +887,26 @@ pub fn log_summary(rec: &RecordingStream, text: &str) -> anyhow::Result<()> {
 mod tests {
     use super::*;
 
-    /// Every view of the layout is at least [`MIN_VIEW`] on a 1600×1000 screen (less the
-    /// viewer's own bars), and none is left out.
+    /// Every view of the layout is at least [`MIN_VIEW`] on a 1600×1000 screen and in the
+    /// lecture page's viewer frame on a 1280×720 projector (950×720), less the viewer's own
+    /// bars; none is left out.
     #[test]
-    fn no_view_is_too_small_at_1600_by_1000() {
+    fn no_view_is_too_small_on_a_screen_or_the_lecture_page() {
         use super::super::layout::{MIN_VIEW, VIEWER_CHROME};
         let root = layout(None);
-        let sizes = root.view_sizes(1600.0 - VIEWER_CHROME.0, 1000.0 - VIEWER_CHROME.1);
-        assert_eq!(
-            sizes.len(),
-            2 + 2 + FIGURE_TABS.len() + 3 + 1 + STATS_SERIES.len() + 4
-        );
-        for (view, w, h) in sizes {
-            assert!(
-                w >= MIN_VIEW.0 && h >= MIN_VIEW.1,
-                "{:?} is {w}×{h} px",
-                view.name
+        for (width, height) in [(1600.0, 1000.0), (950.0, 720.0)] {
+            let sizes = root.view_sizes(width - VIEWER_CHROME.0, height - VIEWER_CHROME.1);
+            assert_eq!(
+                sizes.len(),
+                2 + 2 + FIGURE_TABS.len() + 3 + 1 + STATS_SERIES.len() + 4
             );
+            for (view, w, h) in sizes {
+                assert!(
+                    w >= MIN_VIEW.0 && h >= MIN_VIEW.1,
+                    "at {width}×{height}: {:?} is {w}×{h} px",
+                    view.name
+                );
+            }
         }
     }
 
