@@ -548,8 +548,8 @@ fn a_web_run_serves_the_viewer_saves_the_stream_and_serves_on_until_ctrl_c() {
 }
 
 /// The gRPC stream that the web page reads delivers the run's frames: Rerun's own client
-/// (`rerun download`, from the Python SDK's `rerun-sdk`) pulls it into a file, whose last
-/// particle frame equals the saved recording's. Skipped (said) without the `rerun` command,
+/// (`rerun download`, the binary of the Python SDK `rerun-sdk`) pulls it into a file, whose
+/// last particle frame equals the saved recording's. Skipped (said) without that binary,
 /// unless `SHEARBAND_REQUIRE_PY=1`.
 fn stream_delivers_the_saved_frames(
     grpc_port: u16,
@@ -558,7 +558,18 @@ fn stream_delivers_the_saved_frames(
 ) {
     let out = dir.join("downloaded");
     let url = format!("rerun+http://127.0.0.1:{grpc_port}/proxy");
-    let spawned = Command::new("rerun")
+    // The SDK's own binary (so that killing it ends the client, not a wrapper), else PATH's.
+    let bundled = Command::new("python3")
+        .args([
+            "-c",
+            "import os, rerun_cli; print(os.path.join(os.path.dirname(rerun_cli.__file__), 'rerun'))",
+        ])
+        .output()
+        .ok()
+        .filter(|o| o.status.success())
+        .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_owned())
+        .filter(|p| std::path::Path::new(p).exists());
+    let spawned = Command::new(bundled.as_deref().unwrap_or("rerun"))
         .args(["download", &url, "-o", out.to_str().unwrap()])
         .stdout(Stdio::null())
         .stderr(Stdio::null())
