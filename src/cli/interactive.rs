@@ -3,7 +3,8 @@
 
 use std::io::BufRead;
 
-use shearband::session::Control;
+use shearband::output::run::RunOutputs;
+use shearband::session::{Control, Session};
 
 use super::args::RunArgs;
 use super::open::open_session;
@@ -34,6 +35,14 @@ pub fn interactive(args: &RunArgs) -> anyhow::Result<()> {
             Err(e) => println!("error: {e}"),
         }
     }
+    write_session(session, &outputs)?;
+    serve_until_stopped(&Stop::on_signals()?);
+    Ok(())
+}
+
+/// Writes what a run writes for a session driven by commands (`interactive`, `lecture`)
+/// and says what it did and where.
+pub fn write_session(session: Session, outputs: &RunOutputs) -> anyhow::Result<()> {
     let finished = outputs.write(session)?;
     say_results(&finished);
     let s = &finished.summary;
@@ -41,7 +50,6 @@ pub fn interactive(args: &RunArgs) -> anyhow::Result<()> {
         "done: {:.3} s simulated, frames recorded {} (skipped {})",
         s.simulated_time, s.frames_sent, s.frames_skipped
     );
-    say_files(&finished, &outputs);
-    serve_until_stopped(&Stop::on_signals()?);
+    say_files(&finished, outputs);
     Ok(())
 }

@@ -8,8 +8,8 @@ use std::path::PathBuf;
 use shearband::lecture::{Lecture, Options};
 
 use super::args::{PresetArgs, RunArgs, SinkArgs};
+use super::interactive::write_session;
 use super::open::open_session;
-use super::run::{say_files, say_results};
 use super::signals::Stop;
 
 #[derive(clap::Args, Clone)]
@@ -100,14 +100,7 @@ pub fn lecture(args: &LectureArgs) -> anyhow::Result<()> {
     eprintln!("  Ctrl-C ends the lecture and writes its outputs");
     let stop = Stop::on_signals()?;
     let session = lecture.serve_until(&stop.flag);
-    let finished = outputs.write(session)?;
-    say_results(&finished);
-    let s = &finished.summary;
-    eprintln!(
-        "done: {:.3} s simulated, frames recorded {} (skipped {})",
-        s.simulated_time, s.frames_sent, s.frames_skipped
-    );
-    say_files(&finished, &outputs);
+    write_session(session, &outputs)?;
     shearband::recording::stop_serving();
     Ok(())
 }

@@ -275,15 +275,14 @@ fn refusals_over_plain_http() {
     assert_eq!(docs, 2, "a document per segment");
 }
 
-/// The selenium script: loads the page, presses kc = 200, runs 0.02 s, and prints the
-/// read-out before and after and the segment line as JSON; saves a screenshot.
-const BROWSER: &str = r#"
+/// What both selenium scripts begin with: headless Chromium at a projector's 1280×720,
+/// rendering in software (`driver`).
+const DRIVER: &str = r#"
 import json, shutil, sys
 from selenium import webdriver
 from selenium.webdriver.common.by import By
 from selenium.webdriver.support.ui import WebDriverWait
 
-url, shot = sys.argv[1], sys.argv[2]
 options = webdriver.ChromeOptions()
 for a in ["--headless=new", "--no-sandbox", "--disable-dev-shm-usage", "--window-size=1280,720",
           "--use-angle=swiftshader", "--enable-unsafe-swiftshader"]:
@@ -291,6 +290,12 @@ for a in ["--headless=new", "--no-sandbox", "--disable-dev-shm-usage", "--window
 options.binary_location = shutil.which("chromium")
 service = webdriver.ChromeService(executable_path=shutil.which("chromedriver"))
 driver = webdriver.Chrome(options=options, service=service)
+"#;
+
+/// The selenium script: loads the page, presses kc = 200, runs 0.02 s, and prints the
+/// read-out before and after and the segment line as JSON; saves a screenshot.
+const BROWSER: &str = r#"
+url, shot = sys.argv[1], sys.argv[2]
 try:
     # The page itself at a projector's 1280x720 (the headless window has no chrome).
     driver.execute_cdp_cmd("Emulation.setDeviceMetricsOverride",
@@ -365,7 +370,12 @@ fn the_page_steers_the_session_from_headless_chromium() {
     assert!(!url.contains("token"), "no token on loopback: {url}");
     let shot = dir.join("page.png");
     let out = Command::new("python3")
-        .args(["-c", BROWSER, &url, shot.to_str().unwrap()])
+        .args([
+            "-c",
+            &format!("{DRIVER}{BROWSER}"),
+            &url,
+            shot.to_str().unwrap(),
+        ])
         .output()
         .unwrap();
     assert!(
@@ -513,19 +523,7 @@ fn a_bad_bind_address_exits_2_naming_the_option() {
 /// The selenium script of the token test: opens the lecturer's URL, then the room's in a
 /// new window (its own session storage), and prints what each page shows as JSON.
 const BROWSER_TOKEN: &str = r#"
-import json, shutil, sys
-from selenium import webdriver
-from selenium.webdriver.common.by import By
-from selenium.webdriver.support.ui import WebDriverWait
-
 steer_url, watch_url = sys.argv[1], sys.argv[2]
-options = webdriver.ChromeOptions()
-for a in ["--headless=new", "--no-sandbox", "--disable-dev-shm-usage", "--window-size=1280,720",
-          "--use-angle=swiftshader", "--enable-unsafe-swiftshader"]:
-    options.add_argument(a)
-options.binary_location = shutil.which("chromium")
-service = webdriver.ChromeService(executable_path=shutil.which("chromedriver"))
-driver = webdriver.Chrome(options=options, service=service)
 seen = {}
 try:
     wait = WebDriverWait(driver, 300, poll_frequency=0.2)
@@ -556,7 +554,12 @@ fn a_page_without_the_token_watches_and_the_lecturers_hides_it() {
     let token = lecture.url().split_once("?token=").unwrap().1.to_string();
     let page = format!("http://127.0.0.1:{}/", lecture.port);
     let out = Command::new("python3")
-        .args(["-c", BROWSER_TOKEN, &format!("{page}?token={token}"), &page])
+        .args([
+            "-c",
+            &format!("{DRIVER}{BROWSER_TOKEN}"),
+            &format!("{page}?token={token}"),
+            &page,
+        ])
         .output()
         .unwrap();
     assert!(
