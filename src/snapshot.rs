@@ -54,6 +54,9 @@ pub enum SnapshotError {
     Checksum { path: String },
     #[error("{path} could not be decoded: {message}")]
     Decode { path: String, message: String },
+    /// Not usable as the window average asked for (`analyze --window-of`, `--since`).
+    #[error("{path}: {message}")]
+    Window { path: String, message: String },
     /// Decoded, but the state contradicts itself or its parameters ([`state_check`]).
     #[error(
         "{path} is inconsistent ({} finding{}): {findings}",

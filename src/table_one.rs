@@ -6,7 +6,7 @@
 //! Values are mean ± standard deviation over the seeds of a kc; a single seed gives its fit
 //! error (A1 and A2: the spread over the heights of the fit range).
 
-use crate::measure::analysis::{Estimate, PressureLevel, Results};
+use crate::measure::analysis::{Estimate, PressureLevel, Results, SCAN_RANGES, band_shape};
 use crate::sweep::{Group, over_seeds};
 use crate::trade::table_one;
 
@@ -161,6 +161,7 @@ pub fn markdown(setting: &str, groups: &[Group], figures: &[String]) -> String {
             ),
         );
     }
+    s += &fit_ranges(groups);
     s += "\n### Per pressure level (Figs. 11-13 and 16)\n\n\
           The band's bins of each height above the bottom layers: pressure p, the mean \
           normal force ⟨f⟩, the means of the positive and negative forces and their \
@@ -202,6 +203,35 @@ pub fn markdown(setting: &str, groups: &[Group], figures: &[String]) -> String {
         s += "\n### Figures\n\n";
         for f in figures {
             s += &format!("![{f}]({f})\n\n");
+        }
+    }
+    s
+}
+
+/// The bands of every run refitted over each of [`SCAN_RANGES`]: how much of a difference
+/// from Table I the choice of range can make.
+fn fit_ranges(groups: &[Group]) -> String {
+    let mut s = String::from(
+        "\n### What the fit range does (eqs. 6-7)\n\n\
+         The same band centres and widths refitted over other z/H ranges; the first range \
+         per kc is Table I's for Bo < 1.2. A value that moves with the range by more than \
+         its error is set by the levels that the range takes in or leaves out.\n\n\
+         | kc [N/m] | z/H range | β consistent | β printed | W_top eq. 7 [mm] | γ |\n\
+         |---|---|---|---|---|---|\n",
+    );
+    for g in groups {
+        for range in SCAN_RANGES {
+            let shape = |r: &Results| band_shape(&r.bands, r.fill_height, r.split_radius, range);
+            s += &format!(
+                "| {} | {}–{} | {} | {} | {} | {} |\n",
+                g.kc,
+                range.0,
+                range.1,
+                pm(over_seeds(&g.runs, |r| shape(r).beta_consistent), 1.0, 2),
+                pm(over_seeds(&g.runs, |r| shape(r).beta_printed), 1.0, 2),
+                pm(over_seeds(&g.runs, |r| shape(r).ries_width_top), 1e3, 2),
+                pm(over_seeds(&g.runs, |r| shape(r).ries_gamma), 1.0, 2),
+            );
         }
     }
     s

@@ -1,22 +1,32 @@
 //! `shearband analyze`: the results (fields, band fits, Bond number) recomputed from saved
 //! states.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::bail;
 use shearband::measure::analysis::{AnalysisOptions, analyze, radius_moments};
 use shearband::measure::fields::{FieldAverage, Grid};
 use shearband::measure::profile::surface_height;
-use shearband::snapshot::Snapshot;
+use shearband::params::Params;
+use shearband::simulation::Simulation;
+use shearband::snapshot::{Snapshot, SnapshotError};
 
 use super::args::parse_slab;
 
 #[derive(clap::Args)]
 pub struct AnalyzeArgs {
     /// State files (final states, checkpoints or beds), averaged together.
-    #[arg(required = true)]
+    #[arg(required_unless_present = "window_of", conflicts_with = "window_of")]
     states: Vec<PathBuf>,
+    /// Analyze the fields a checkpoint carries instead: everything its run averaged from
+    /// the start of the averaging window to the checkpoint.
+    #[arg(long, value_name = "CKPT")]
+    window_of: Option<PathBuf>,
+    /// With --window-of: only what was averaged after this earlier checkpoint of the same
+    /// run (the window between the two, to see whether the fields still drift).
+    #[arg(long, value_name = "CKPT", requires = "window_of")]
+    since: Option<PathBuf>,
     /// Output folder for results.json and the CSV tables (default recordings/analysis,
     /// replaced by each analysis).
     #[arg(long)]
@@ -29,52 +39,31 @@ pub struct AnalyzeArgs {
     #[arg(long, value_parser = parse_slab)]
     fit_range: Option<(f64, f64)>,
     /// Count contacts with glued particles and the levels below two mean diameters in
-    /// the band statistics (left out by default).
-    #[arg(long)]
+    /// the band statistics (left out by default; with --window-of, as the run counted).
+    #[arg(long, conflicts_with = "window_of")]
     wall_layers: bool,
 }
 
-/// Fields averaged over the saved states, then the fits. A folder named with `--out` that
-/// holds files is refused unless `--overwrite`; the default folder is replaced.
+/// Fields averaged over the saved states (or carried by a checkpoint), then the fits. A
+/// folder named with `--out` that holds files is refused unless `--overwrite`; the default
+/// folder is replaced.
 pub fn analyze_states(a: AnalyzeArgs) -> anyhow::Result<()> {
-    let options = AnalysisOptions {
-        fit_range: a.fit_range,
-        wall_layers: a.wall_layers,
-        ..Default::default()
-    };
     let t0 = Instant::now();
     if let Some(out) = &a.out {
         shearband::output::refuse_existing([out.as_path()], "--out", a.overwrite)?;
     }
+    let (avg, sim, params) = match &a.window_of {
+        Some(ckpt) => carried_average(ckpt, a.since.as_deref())?,
+        None => snapshot_average(&a.states, a.wall_layers)?,
+    };
+    let options = AnalysisOptions {
+        fit_range: a.fit_range,
+        wall_layers: avg.forces.wall_layers,
+        ..Default::default()
+    };
     let out = a
         .out
         .unwrap_or_else(|| PathBuf::from("recordings/analysis"));
-    let mut avg: Option<FieldAverage> = None;
-    let mut last = None;
-    let mut params = None;
-    for path in &a.states {
-        let snapshot = Snapshot::load(path)?;
-        if let Some(session) = &snapshot.session {
-            params = Some(session.params.clone());
-        }
-        let sim = snapshot.into_simulation();
-        let (a0, _) = radius_moments(&sim.particles);
-        avg.get_or_insert_with(|| {
-            FieldAverage::new(
-                Grid::new(
-                    &sim,
-                    2.0 * a0,
-                    shearband::prepare::bed_height(&sim.particles),
-                ),
-                options.wall_layers,
-            )
-        })
-        .accumulate(&sim);
-        last = Some(sim);
-    }
-    let (Some(avg), Some(sim)) = (avg, last) else {
-        bail!("analyze needs at least one state file");
-    };
     let results = analyze(
         &avg,
         &sim.law,
@@ -88,4 +77,72 @@ pub fn analyze_states(a: AnalyzeArgs) -> anyhow::Result<()> {
     shearband::provenance::write(&out, params.as_ref(), t0.elapsed().as_secs_f64())?;
     println!("{}", results.one_line());
     Ok(())
+}
+
+/// The fields averaged over the snapshots of `states`, the last state, and the parameters
+/// of the last that has them.
+fn snapshot_average(
+    states: &[PathBuf],
+    wall_layers: bool,
+) -> anyhow::Result<(FieldAverage, Simulation, Option<Params>)> {
+    let mut avg: Option<FieldAverage> = None;
+    let mut last = None;
+    let mut params = None;
+    for path in states {
+        let snapshot = Snapshot::load(path)?;
+        if let Some(session) = &snapshot.session {
+            params = Some(session.params.clone());
+        }
+        let sim = snapshot.into_simulation();
+        let (a0, _) = radius_moments(&sim.particles);
+        avg.get_or_insert_with(|| {
+            FieldAverage::new(
+                Grid::new(
+                    &sim,
+                    2.0 * a0,
+                    shearband::prepare::bed_height(&sim.particles),
+                ),
+                wall_layers,
+            )
+        })
+        .accumulate(&sim);
+        last = Some(sim);
+    }
+    let (Some(avg), Some(sim)) = (avg, last) else {
+        bail!("analyze needs at least one state file");
+    };
+    Ok((avg, sim, params))
+}
+
+/// The fields a checkpoint's run averaged up to it, less those up to `since`.
+fn carried_average(
+    ckpt: &Path,
+    since: Option<&Path>,
+) -> anyhow::Result<(FieldAverage, Simulation, Option<Params>)> {
+    let carried = |path: &Path| -> anyhow::Result<(FieldAverage, Snapshot)> {
+        let mut snapshot = Snapshot::load(path)?;
+        let fields = snapshot.session.as_mut().and_then(|s| s.fields.take());
+        let fields = fields
+            .filter(|f| f.snapshots > 0)
+            .ok_or_else(|| SnapshotError::Window {
+                path: path.display().to_string(),
+                message: "carries no averaged fields (a bed, a final state, or a checkpoint from \
+                      before the averaging window); --window-of and --since need a \
+                      checkpoint written inside the window"
+                    .into(),
+            })?;
+        Ok((fields, snapshot))
+    };
+    let (mut avg, snapshot) = carried(ckpt)?;
+    if let Some(earlier) = since {
+        let (before, _) = carried(earlier)?;
+        avg = avg
+            .since(&before)
+            .map_err(|message| SnapshotError::Window {
+                path: earlier.display().to_string(),
+                message,
+            })?;
+    }
+    let params = snapshot.session.as_ref().map(|s| s.params.clone());
+    Ok((avg, snapshot.into_simulation(), params))
 }

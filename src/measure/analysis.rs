@@ -418,15 +418,22 @@ fn bottom_bond(fields: &[BinFields], law: &Law, mean_radius: f64, d: f64) -> (f6
 
 /// The band's shape over the fit range: Unger's β (eq. 6, both forms) and Ries' W_top and
 /// γ (eq. 7), with Table I's W_top.
-struct BandShape {
-    beta_printed: Option<Estimate>,
-    beta_consistent: Option<Estimate>,
-    ries_width_top: Option<Estimate>,
-    ries_gamma: Option<Estimate>,
-    width_top_table_one: Option<Estimate>,
+pub struct BandShape {
+    pub beta_printed: Option<Estimate>,
+    pub beta_consistent: Option<Estimate>,
+    pub ries_width_top: Option<Estimate>,
+    pub ries_gamma: Option<Estimate>,
+    pub width_top_table_one: Option<Estimate>,
 }
 
-fn band_shape(
+/// The z/H ranges over which the validation report refits eqs. (6)-(7), to show what the
+/// choice of range does to β and γ: Table I's three, and two that leave out the lowest
+/// levels, where the band is narrowest and its centre least certain.
+pub const SCAN_RANGES: [(f64, f64); 5] =
+    [(0.1, 1.0), (0.1, 0.8), (0.1, 0.6), (0.2, 1.0), (0.3, 1.0)];
+
+/// Eqs. (6)-(7) fitted to `bands` over the z/H range `fit_range`.
+pub fn band_shape(
     bands: &[BandAtHeight],
     height: f64,
     split_radius: f64,

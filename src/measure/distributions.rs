@@ -79,6 +79,28 @@ impl ForceHistograms {
         }
     }
 
+    /// The histograms of the snapshots added after `earlier`, an earlier state of these
+    /// ([`crate::measure::fields::FieldAverage::since`]).
+    pub fn since(&self, earlier: &ForceHistograms) -> Result<ForceHistograms, String> {
+        if earlier.f_ref == 0.0 {
+            return Ok(self.clone());
+        }
+        if self.grid != earlier.grid
+            || self.f_ref != earlier.f_ref
+            || self.wall_layers != earlier.wall_layers
+        {
+            return Err("the two force histograms are not of one run".into());
+        }
+        Ok(ForceHistograms {
+            grid: self.grid,
+            f_ref: self.f_ref,
+            wall_layers: self.wall_layers,
+            counts: minus(&self.counts, &earlier.counts),
+            sums: minus(&self.sums, &earlier.sums),
+            numbers: minus(&self.numbers, &earlier.numbers),
+        })
+    }
+
     /// Adds the touching contacts of `sim`; `omega` is the current ω/Ω field per bin
     /// (None where unknown), whose gradient gives the strain-rate axes.
     pub fn accumulate(&mut self, sim: &Simulation, omega: &[Option<f64>]) {
@@ -219,4 +241,9 @@ fn axes_at(g: &Grid, omega: &[Option<f64>], k: usize) -> Option<StrainAxes> {
         .or_else(|| diff(down, Some((here, 0.0))))?;
     let (r, _) = g.centre(k);
     (d_r != 0.0 || d_z != 0.0).then(|| strain_axes(r, d_r / g.size, d_z / g.size))
+}
+
+/// a − b, element by element (the sums of a window between two states of one average).
+pub(crate) fn minus(a: &[f64], b: &[f64]) -> Vec<f64> {
+    a.iter().zip(b).map(|(x, y)| x - y).collect()
 }

@@ -12,7 +12,7 @@
 use glam::DVec3;
 use serde::{Deserialize, Serialize};
 
-use crate::measure::distributions::ForceHistograms;
+use crate::measure::distributions::{ForceHistograms, minus};
 use crate::measure::height::fill_height;
 use crate::particles::Kind;
 use crate::simulation::Simulation;
@@ -242,6 +242,49 @@ impl FieldAverage {
         }
         self.window.1 = sim.time;
         self.snapshots += 1;
+    }
+
+    /// The average over the snapshots added after `earlier`, an earlier state of this same
+    /// accumulation (a checkpoint of the same run): every sum less `earlier`'s. What a run
+    /// averaged between two of its checkpoints, to see whether the fields still drift. The
+    /// window starts one snapshot interval after `earlier`'s last (snapshots are evenly
+    /// spaced in a run).
+    pub fn since(&self, earlier: &FieldAverage) -> Result<FieldAverage, String> {
+        if earlier.snapshots == 0 {
+            return Ok(self.clone());
+        }
+        if self.grid != earlier.grid {
+            return Err("the two averages have different grids (not one run)".into());
+        }
+        if earlier.window.0 != self.window.0 || earlier.snapshots >= self.snapshots {
+            return Err(format!(
+                "the earlier average ({} snapshots from t = {} s) is not an earlier state of                  this one ({} snapshots from t = {} s)",
+                earlier.snapshots, earlier.window.0, self.snapshots, self.window.0
+            ));
+        }
+        let added = self.snapshots - earlier.snapshots;
+        let spacing = (self.window.1 - earlier.window.1) / added as f64;
+        Ok(FieldAverage {
+            grid: self.grid,
+            snapshots: added,
+            window: (earlier.window.1 + spacing, self.window.1),
+            solid_volume: minus(&self.solid_volume, &earlier.solid_volume),
+            mass: minus(&self.mass, &earlier.mass),
+            mass_omega: minus(&self.mass_omega, &earlier.mass_omega),
+            particles: minus(&self.particles, &earlier.particles),
+            virial: minus(&self.virial, &earlier.virial),
+            virial_zz: minus(&self.virial_zz, &earlier.virial_zz),
+            contact_ends: minus(&self.contact_ends, &earlier.contact_ends),
+            contacts: minus(&self.contacts, &earlier.contacts),
+            force_sum: minus(&self.force_sum, &earlier.force_sum),
+            positive_sum: minus(&self.positive_sum, &earlier.positive_sum),
+            positive_count: minus(&self.positive_count, &earlier.positive_count),
+            negative_sum: minus(&self.negative_sum, &earlier.negative_sum),
+            negative_count: minus(&self.negative_count, &earlier.negative_count),
+            overlap_sum: minus(&self.overlap_sum, &earlier.overlap_sum),
+            fill_height_sum: self.fill_height_sum - earlier.fill_height_sum,
+            forces: self.forces.since(&earlier.forces)?,
+        })
     }
 
     /// The filling height H averaged over the snapshots \[m\] (0 before the first).

@@ -122,3 +122,95 @@ fn a_run_stopped_between_checkpoints_resumes_bit_for_bit_from_its_next_rebuild()
         }
     }
 }
+
+#[test]
+fn analyze_reads_the_window_a_checkpoint_carries_and_the_window_between_two() {
+    use crate::common::bin::shearband;
+    let mut params = scene::tiny_params();
+    params.drive.duration = 0.03;
+    let dir = scene::scratch("window-of");
+    let (bed, _) = prepare_bed(&params);
+    let dt = params.derived().dt;
+    let ckpt = dir.join("run.ckpt");
+    let mut a =
+        Session::new(params.clone(), bed.clone(), None, None).with_checkpoints(ckpt.clone());
+    for t in [0.02, 0.025] {
+        assert!(a.run_until((t / dt).round() as u64).unwrap());
+        std::fs::copy(&ckpt, dir.join(format!("t{}.ckpt", (t * 1e3).round()))).unwrap();
+    }
+    Snapshot::of(&bed).save(&dir.join("bed.bed")).unwrap();
+    let carried = |name: &str| {
+        Snapshot::load(&dir.join(name))
+            .unwrap()
+            .session
+            .unwrap()
+            .fields
+            .unwrap()
+    };
+    let (f20, f25) = (carried("t20.ckpt"), carried("t25.ckpt"));
+    assert!(f20.snapshots > 0 && f25.snapshots > f20.snapshots);
+    let results = |out: &str| -> serde_json::Value {
+        serde_json::from_slice(&std::fs::read(dir.join(out).join("results.json")).unwrap()).unwrap()
+    };
+    let ok = |args: &[&str]| {
+        let out = shearband(&dir, args);
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    };
+
+    // The whole window the checkpoint carries, then the part after the earlier one.
+    ok(&["analyze", "--window-of", "t25.ckpt", "--out", "whole"]);
+    let whole = results("whole");
+    assert_eq!(whole["snapshots"], f25.snapshots);
+    assert_eq!(whole["window"][0].as_f64(), Some(f25.window.0));
+    assert_eq!(whole["window"][1].as_f64(), Some(f25.window.1));
+    ok(&[
+        "analyze",
+        "--window-of",
+        "t25.ckpt",
+        "--since",
+        "t20.ckpt",
+        "--out",
+        "later",
+    ]);
+    let later = results("later");
+    assert_eq!(later["snapshots"], f25.snapshots - f20.snapshots);
+    let start = later["window"][0].as_f64().unwrap();
+    assert!(start > f20.window.1 && start <= f25.window.1, "{start}");
+    assert_eq!(later["window"][1].as_f64(), Some(f25.window.1));
+
+    // Refused with exit code 2, naming the file: a state without averaged fields, an
+    // "earlier" checkpoint that is later, and the options that do not go together.
+    let refused = |args: &[&str], says: &[&str]| {
+        let out = shearband(&dir, args);
+        let text = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {text}");
+        for s in says {
+            assert!(text.contains(s), "{args:?}: {text}");
+        }
+    };
+    refused(
+        &["analyze", "--window-of", "bed.bed"],
+        &["bed.bed", "carries no averaged fields"],
+    );
+    refused(
+        &["analyze", "--window-of", "t20.ckpt", "--since", "t25.ckpt"],
+        &["t25.ckpt", "not an earlier state"],
+    );
+    refused(&["analyze", "--since", "t20.ckpt"], &["--window-of"]);
+    refused(
+        &["analyze", "t20.ckpt", "--window-of", "t25.ckpt"],
+        &["--window-of"],
+    );
+    refused(
+        &["analyze", "--window-of", "t25.ckpt", "--wall-layers"],
+        &["--wall-layers"],
+    );
+    assert!(
+        !dir.join("recordings/analysis").exists(),
+        "nothing written on a refusal"
+    );
+}

@@ -145,3 +145,68 @@ fn force_pdf_is_normalised_and_has_unit_mean() {
         0.0
     );
 }
+
+#[test]
+fn the_window_between_two_states_of_an_average_is_the_average_of_its_own_snapshots() {
+    // A sheared bed, snapshots s1..s4: (s1..s4) since (s1, s2) must equal (s3, s4)
+    // averaged on their own, bin by bin, and count the same contacts.
+    use shearband::measure::distributions::Class;
+    let (_, bed) = bed();
+    let mut sim = bed.clone();
+    sim.env.omega = 2.0 * std::f64::consts::PI * 0.05;
+    sim.run_steps(200);
+    let mut whole = FieldAverage::new(grid(&sim), false);
+    let mut later = FieldAverage::new(grid(&sim), false);
+    let mut earlier = None;
+    for s in 0..4 {
+        whole.accumulate(&sim);
+        if s >= 2 {
+            later.accumulate(&sim);
+        }
+        if s == 1 {
+            earlier = Some(whole.clone());
+        }
+        sim.run_steps(50);
+    }
+    let window = whole.since(&earlier.unwrap()).unwrap();
+    assert_eq!(window.snapshots, 2);
+    assert_eq!(window.window.1, later.window.1);
+    assert!(
+        (window.window.0 - later.window.0).abs() < 1e-12,
+        "the window starts at the third snapshot"
+    );
+    assert!((window.fill_height() - later.fill_height()).abs() < 1e-12);
+    let (a, b) = (window.fields(), later.fields());
+    let mut moving = 0;
+    for (x, y) in a.iter().zip(&b) {
+        for (u, v) in [
+            (x.volume_fraction, y.volume_fraction),
+            (x.omega, y.omega),
+            (x.pressure, y.pressure),
+            (x.mean_force, y.mean_force),
+            (x.positive_fraction, y.positive_fraction),
+            (x.mean_overlap, y.mean_overlap),
+            (x.samples, y.samples),
+        ] {
+            assert!(
+                (u - v).abs() <= 1e-9 * u.abs().max(v.abs()).max(1e-12),
+                "bin at r = {}, z = {}: {u} against {v}",
+                x.r,
+                x.z
+            );
+        }
+        moving += (x.omega.abs() > 0.05) as usize;
+    }
+    assert!(moving > 10, "the bed is sheared ({moving} bins move)");
+    let all: Vec<usize> = (0..window.grid.len()).collect();
+    let (dw, dl) = (
+        window.forces.distribution(&all, Class::All),
+        later.forces.distribution(&all, Class::All),
+    );
+    assert!(dl.contacts > 1000.0);
+    assert_eq!(dw.contacts, dl.contacts);
+    assert!((dw.mean_force - dl.mean_force).abs() < 1e-12 * dl.mean_force.abs());
+    // An average is not a later state of another run's, nor of itself.
+    assert!(later.since(&whole).is_err());
+    assert!(whole.since(&whole).is_err());
+}

@@ -399,11 +399,23 @@ fn collect_tabulates_finished_tasks_lists_the_others_and_fails_on_failed_ones() 
         "### The band at the top (Fig. 6)",
         "#### kc = 0 N/m",
         "#### kc = 100 N/m",
+        "### What the fit range does (eqs. 6-7)",
         "### Against the goals",
         "## Not in the report",
     ] {
         assert!(report.contains(heading), "{heading} in {report}");
     }
+    // The refit over the run's own range is the run's fit: the same β in both tables.
+    let main_row: Vec<&str> = report
+        .lines()
+        .find(|l| l.starts_with("| 0 | 1 |"))
+        .unwrap()
+        .split('|')
+        .map(str::trim)
+        .collect();
+    let (consistent, printed, range) = (main_row[12], main_row[13], main_row[14]);
+    let refit = format!("| 0 | {range} | {consistent} | {printed} |");
+    assert!(report.contains(&refit), "{refit} in {report}");
     assert!(
         report.contains("](../report/sweep-tiny.png)"),
         "figures linked relative to the report: {report}"
