@@ -164,15 +164,16 @@ pub fn markdown(setting: &str, groups: &[Group], figures: &[String]) -> String {
     s += &fit_ranges(groups);
     s += "\n### Per pressure level (Figs. 11-13 and 16)\n\n\
           The band's bins of each height above the bottom layers: pressure p, the mean \
-          normal force ⟨f⟩, the means of the positive and negative forces and their \
-          fractions (Figs. 11-12), the mean overlap over δmax^p (Fig. 13), and the eq. (9) \
-          tail fit α, f0 (Fig. 16).\n";
+          normal force ⟨f⟩ and eq. (8)'s 4π⟨a²⟩p/(φC) with g2 = 1 (Fig. 10), the means of \
+          the positive and negative forces and their fractions (Figs. 11-12), the mean \
+          overlap over δmax^p (Fig. 13), and the eq. (9) tail fit α, f0 (Fig. 16).\n";
     for g in groups {
         let bo = over_seeds(&g.runs, |r| scalar(r.bond_number));
         s += &format!(
             "\n#### kc = {} N/m (Bo = {})\n\n\
-             | z [mm] | p [Pa] | ⟨f⟩ [mN] | ⟨f_pos⟩ [mN] | ⟨f_neg⟩ [mN] | positive fraction | \
-             negative fraction | ⟨δ⟩/δmax^p | α | f0 |\n|---|---|---|---|---|---|---|---|---|---|\n",
+             | z [mm] | p [Pa] | ⟨f⟩ [mN] | eq. (8) [mN] | ⟨f_pos⟩ [mN] | ⟨f_neg⟩ [mN] | \
+             positive fraction | negative fraction | ⟨δ⟩/δmax^p | α | f0 |\n\
+             |---|---|---|---|---|---|---|---|---|---|---|\n",
             g.kc,
             pm(bo, 1.0, 2)
         );
@@ -181,10 +182,11 @@ pub fn markdown(setting: &str, groups: &[Group], figures: &[String]) -> String {
                 pm(at_level(g, z, pick), scale, digits)
             };
             s += &format!(
-                "| {:.1} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n",
+                "| {:.1} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n",
                 z * 1e3,
                 col(|l| scalar(l.pressure), 1.0, 0),
                 col(|l| scalar(l.mean_force), 1e3, 3),
+                col(|l| scalar(l.eq8_mean_force), 1e3, 3),
                 col(|l| scalar(l.mean_positive_force), 1e3, 3),
                 col(|l| scalar(l.mean_negative_force), 1e3, 3),
                 col(|l| scalar(l.positive_fraction), 1.0, 3),
