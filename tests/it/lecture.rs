@@ -4,14 +4,13 @@
 //! selenium the browser test says so and skips, unless `SHEARBAND_REQUIRE_PY=1` (CI,
 //! `.ci/run`), where it fails.
 
-use std::io::BufRead;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
-use std::sync::mpsc::Receiver;
 use std::time::{Duration, Instant};
 
 use serde_json::Value;
 
+use crate::common::bin::StderrLines;
 use crate::common::http::{free_port, http_call};
 use crate::common::rrd::read_rrd;
 use crate::common::scene;
@@ -20,8 +19,7 @@ use shearband::session::Control;
 /// A lecture started by a test, its stderr read line by line.
 struct Lecture {
     child: Child,
-    lines: Receiver<String>,
-    log: Vec<String>,
+    lines: StderrLines,
     port: u16,
     recording: PathBuf,
 }
@@ -45,20 +43,10 @@ impl Lecture {
             .stderr(Stdio::piped())
             .spawn()
             .unwrap();
-        let (tx, lines) = std::sync::mpsc::channel();
-        let stderr = child.stderr.take().unwrap();
-        std::thread::spawn(move || {
-            for line in std::io::BufReader::new(stderr)
-                .lines()
-                .map_while(Result::ok)
-            {
-                let _ = tx.send(line);
-            }
-        });
+        let lines = StderrLines::of(&mut child);
         let mut lecture = Self {
             child,
             lines,
-            log: Vec::new(),
             port,
             recording,
         };
@@ -68,21 +56,12 @@ impl Lecture {
 
     /// Waits for a line of stderr that contains `what` and returns it.
     fn wait_for(&mut self, what: &str) -> String {
-        let t0 = Instant::now();
-        while t0.elapsed() < Duration::from_secs(300) {
-            if let Ok(line) = self.lines.recv_timeout(Duration::from_millis(200)) {
-                self.log.push(line.clone());
-                if line.contains(what) {
-                    return line;
-                }
-            }
-        }
-        panic!("no line with {what:?} in:\n{}", self.log.join("\n"));
+        self.lines.wait_for(what)
     }
 
     /// The page's URL as printed.
     fn url(&self) -> &str {
-        let line = self.log.last().expect("the line of `lecture: open`");
+        let line = self.lines.log.last().expect("the line of `lecture: open`");
         line.split_whitespace().last().unwrap()
     }
 
@@ -105,7 +84,7 @@ impl Lecture {
         assert!(status.success());
         self.wait_for("final state:");
         let status = self.child.wait().unwrap();
-        assert!(status.success(), "{status}\n{}", self.log.join("\n"));
+        assert!(status.success(), "{status}\n{}", self.lines.log.join("\n"));
         self.recording.clone()
     }
 }
@@ -382,7 +361,7 @@ fn the_page_steers_the_session_from_headless_chromium() {
         out.status.success(),
         "{}\n{}",
         String::from_utf8_lossy(&out.stderr),
-        lecture.log.join("\n")
+        lecture.lines.log.join("\n")
     );
     let seen: Value = serde_json::from_slice(&out.stdout).unwrap();
     let number = |v: &Value| -> f64 {

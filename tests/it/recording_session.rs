@@ -482,7 +482,6 @@ fn an_unrecorded_run_leaves_the_recorded_runs_outputs_alone() {
 #[test]
 fn a_web_run_serves_the_viewer_saves_the_stream_and_serves_on_until_ctrl_c() {
     use crate::common::http::{free_port, http_get};
-    use std::io::BufRead;
     let mut params = scene::tiny_params();
     params.drive.duration = 0.05;
     let dir = scene::scratch("web-run");
@@ -496,30 +495,8 @@ fn a_web_run_serves_the_viewer_saves_the_stream_and_serves_on_until_ctrl_c() {
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
-    let (tx, rx) = std::sync::mpsc::channel();
-    let stderr = child.stderr.take().unwrap();
-    std::thread::spawn(move || {
-        for line in std::io::BufReader::new(stderr)
-            .lines()
-            .map_while(Result::ok)
-        {
-            let _ = tx.send(line);
-        }
-    });
-    let mut log = Vec::new();
-    let mut wait_for = |what: &str| {
-        let t0 = Instant::now();
-        while t0.elapsed() < Duration::from_secs(300) {
-            if let Ok(line) = rx.recv_timeout(Duration::from_millis(200)) {
-                let hit = line.contains(what);
-                log.push(line);
-                if hit {
-                    return log.join("\n");
-                }
-            }
-        }
-        panic!("no line with {what:?} in:\n{}", log.join("\n"));
-    };
+    let mut stderr = crate::common::bin::StderrLines::of(&mut child);
+    let mut wait_for = |what: &str| stderr.wait_for(what);
     let opened = wait_for("web viewer: open");
     assert!(
         opened.contains(&format!(

@@ -6,7 +6,7 @@
 //! `SHEARBAND_REQUIRE_SLURM` (set by .ci/run) turns the skip into a failure.
 
 use std::path::Path;
-use std::process::{Command, Output};
+use std::process::Output;
 use std::sync::Mutex;
 use std::time::{Duration, Instant};
 
@@ -28,18 +28,9 @@ fn skip() -> bool {
     true
 }
 
+/// `shearband ARGS` in `dir`, which must succeed.
 fn shearband(dir: &Path, args: &[&str]) -> Output {
-    let out = Command::new(env!("CARGO_BIN_EXE_shearband"))
-        .args(args)
-        .current_dir(dir)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "shearband {args:?}: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    out
+    crate::common::bin::ok(crate::common::bin::shearband(dir, args))
 }
 
 /// Submits the plan's array and collect job (`bash DIR/sweep.sbatch`); their job ids.
