@@ -176,7 +176,8 @@ impl Plan {
             dir: dir.to_path_buf(),
             preset_copy: Some((copy, text)),
         };
-        plan.check_entries(|_| source.clone())?;
+        // Against the preset as named (a built-in one has no file to point at yet).
+        plan.check_entries(|_| PathBuf::from(&study.preset))?;
         Ok(plan)
     }
 

@@ -555,3 +555,23 @@ fn collect_joins_plans_of_one_setting_into_one_table() {
         "{table}"
     );
 }
+
+#[test]
+fn a_plan_of_a_built_in_preset_is_written_outside_a_checkout() {
+    // No presets/ folder here: the name resolves to the copy built into the binary, which
+    // the plan copies into its folder and validates its entries against.
+    let dir = scene::scratch("built-in-plan");
+    assert!(!dir.join("presets").exists());
+    ok(shearband(
+        &dir,
+        &[
+            "plan", "--preset", "quick", "--kc", "0,50", "--out", "study",
+        ],
+    ));
+    let copy = std::fs::read_to_string(dir.join("study/presets/quick.toml")).unwrap();
+    assert_eq!(copy, shearband::presets::built_in("quick").unwrap());
+    let plan = Plan::load(&dir.join("study")).unwrap();
+    assert_eq!(plan.runs.len(), 2);
+    assert_eq!(plan.runs[1].kc, 50.0);
+    assert_eq!(plan.params(&plan.runs[1]).unwrap().material.kc, 50.0);
+}
