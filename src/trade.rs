@@ -83,7 +83,10 @@ pub struct RunCost {
     #[serde(default)]
     pub inertial_number: Option<f64>,
     pub particles: usize,
+    /// Steps since the start of the shear, a resumed run's earlier sittings included.
     pub steps: u64,
+    /// Particle-steps and wall time of the last sitting (from its checkpoint, for a resumed
+    /// run): their ratio is its speed.
     pub particle_steps: u64,
     pub simulated_time: f64,
     pub wall_seconds: f64,

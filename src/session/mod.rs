@@ -54,16 +54,22 @@ pub struct Session {
     params_changed: bool,
     /// A mobile particle above this height means the run blew up \[m\].
     ceiling: f64,
-    started: Instant,
-    /// The simulation's rebuild count when the session took it (a saved state carries its
-    /// count, settling included).
-    rebuilds_at_start: u64,
+    /// Where this session took the simulation up, so that its summary counts only its own
+    /// work (a resumed run's checkpoint carries the steps and rebuilds before it).
+    start: Start,
     /// The state `reset` goes back to ([`Session::with_reset_point`]).
     reset_point: Option<Simulation>,
     /// The segments begun so far.
     segments: Vec<SegmentInfo>,
     /// Where the readout goes at every frame and command ([`Session::with_readout`]).
     readout: Option<ReadoutFeed>,
+}
+
+/// The wall clock, step and rebuild count at which a session took its simulation up.
+struct Start {
+    wall: Instant,
+    steps: u64,
+    rebuilds: u64,
 }
 
 impl Session {
@@ -120,7 +126,11 @@ impl Session {
     ) -> Self {
         let link = Link::new(recorder, slab, &params, &sim);
         let ceiling = 10.0 * bed_height(&sim.particles).max(1e-3);
-        let rebuilds_at_start = sim.rebuilds;
+        let start = Start {
+            wall: Instant::now(),
+            steps: sim.steps,
+            rebuilds: sim.rebuilds,
+        };
         Self {
             params,
             sim,
@@ -130,8 +140,7 @@ impl Session {
             new_segment: true,
             params_changed,
             ceiling,
-            started: Instant::now(),
-            rebuilds_at_start,
+            start,
             reset_point: None,
             segments: Vec::new(),
             readout: None,
@@ -467,15 +476,15 @@ impl Session {
         let (frames_sent, frames_skipped) = self.link.counts();
         let summary = Summary {
             steps: self.sim.steps,
-            particle_steps: self.sim.steps * self.sim.particles.len() as u64,
+            particle_steps: (self.sim.steps - self.start.steps) * self.sim.particles.len() as u64,
             simulated_time: self.sim.time,
-            wall_seconds: self.started.elapsed().as_secs_f64(),
+            wall_seconds: self.start.wall.elapsed().as_secs_f64(),
             frames_sent,
             frames_skipped,
             band: self.band(),
             stats: self.measurements.stats(),
             inertial_number: self.inertial_number(),
-            rebuilds: self.sim.rebuilds - self.rebuilds_at_start,
+            rebuilds: self.sim.rebuilds - self.start.rebuilds,
         };
         let results = if self.link.is_recording() {
             self.results()

@@ -8,8 +8,10 @@ use crate::simulation::Simulation;
 /// What a finished session reports.
 #[derive(Clone, Debug, Default)]
 pub struct Summary {
+    /// Steps of the run since the start of the shear (a resumed run's included).
     pub steps: u64,
-    /// Particles × steps of this session.
+    /// Particles × steps of this session, and its wall time: a resumed run counts from its
+    /// checkpoint, so that their ratio is this session's speed.
     pub particle_steps: u64,
     pub simulated_time: f64,
     pub wall_seconds: f64,

@@ -277,6 +277,11 @@ fn a_task_stopped_by_sigterm_resumes_bit_for_bit_and_is_not_run_again() {
         serde_json::from_str(&std::fs::read_to_string(&cost_path).unwrap()).unwrap();
     assert_eq!(cost.threads, 1);
     assert_eq!(cost.steps, (0.3 / params.derived().dt).round() as u64);
+    assert_eq!(
+        cost.particle_steps,
+        (cost.steps - stopped.steps) * cost.particles as u64,
+        "the sitting's own particle-steps, beside its own wall time"
+    );
 
     // A finished task is not run again.
     let written = std::fs::metadata(&cost_path).unwrap().modified().unwrap();
