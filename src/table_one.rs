@@ -1,7 +1,8 @@
 //! The validation report of a kc sweep at the paper's conditions (`shearband collect
 //! --table1 FILE`): every column of Table I beside this tool's value, the band at the top
-//! in mean diameters (Fig. 6), the statistics per pressure level (Figs. 11-13 and 16), and
-//! a verdict per observable against the goals the report is judged by.
+//! in mean diameters (Fig. 6), the bands refitted over other z/H ranges, the statistics per
+//! pressure level (Figs. 10-13 and 16), and a verdict per observable against the goals the
+//! report is judged by.
 //!
 //! Values are mean ± standard deviation over the seeds of a kc; a single seed gives its fit
 //! error (A1 and A2: the spread over the heights of the fit range).
@@ -87,9 +88,9 @@ pub fn preamble(command: &str) -> String {
          Made by `{command}`. Mean ± standard deviation over the seeds (one seed: ± the fit \
          error; A1 and A2: ± the spread over the heights of the fit range). β consistent is \
          eq. (6) in the form consistent with Fenistein's law, the form docs/validation.md \
-         argues Table I used and the goals judge; β printed is eq. (6) as printed. W_top is Table I's way: eq. \
-         (7)'s W_top where the fit range reaches the top, else the saturated width at and \
-         above the range's end.\n"
+         argues Table I used and the goals judge; β printed is eq. (6) as printed. W_top \
+         is Table I's way: eq. (7)'s W_top where the fit range reaches the top, else the \
+         saturated width at and above the range's end.\n"
     )
 }
 

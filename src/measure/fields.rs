@@ -258,7 +258,8 @@ impl FieldAverage {
         }
         if earlier.window.0 != self.window.0 || earlier.snapshots >= self.snapshots {
             return Err(format!(
-                "the earlier average ({} snapshots from t = {} s) is not an earlier state of                  this one ({} snapshots from t = {} s)",
+                "the earlier average ({} snapshots from t = {} s) is not an earlier state of \
+                 this one ({} snapshots from t = {} s)",
                 earlier.snapshots, earlier.window.0, self.snapshots, self.window.0
             ));
         }
