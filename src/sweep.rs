@@ -25,7 +25,12 @@ pub(crate) fn over_seeds(
     runs: &[Measured],
     pick: impl Fn(&Results) -> Option<Estimate>,
 ) -> Option<Estimate> {
-    let values: Vec<Estimate> = runs.iter().filter_map(|m| pick(&m.results)).collect();
+    mean_sd(runs.iter().map(|m| pick(&m.results)))
+}
+
+/// Mean ± standard deviation of the values present; a single value keeps its own error.
+pub(crate) fn mean_sd(values: impl IntoIterator<Item = Option<Estimate>>) -> Option<Estimate> {
+    let values: Vec<Estimate> = values.into_iter().flatten().collect();
     match values.as_slice() {
         [] => None,
         [one] => Some(*one),
@@ -38,12 +43,12 @@ pub(crate) fn over_seeds(
     }
 }
 
-fn opt(v: Option<f64>, scale: f64, digits: usize) -> String {
+pub(crate) fn opt(v: Option<f64>, scale: f64, digits: usize) -> String {
     v.map_or("–".into(), |v| format!("{:.*}", digits, v * scale))
 }
 
 /// "x ± e", or "x" where the spread is exactly 0 (a single run's value without a fit error).
-fn pm(v: Option<(f64, f64)>, scale: f64, digits: usize) -> String {
+pub(crate) fn pm(v: Option<(f64, f64)>, scale: f64, digits: usize) -> String {
     v.map_or("–".into(), |(x, e)| {
         if e == 0.0 {
             format!("{:.*}", digits, x * scale)

@@ -7,24 +7,11 @@
 //! Values are mean ± standard deviation over the seeds of a kc; a single seed gives its fit
 //! error (A1 and A2: the spread over the heights of the fit range).
 
-use crate::measure::analysis::{Estimate, PressureLevel, Results, SCAN_RANGES, band_shape};
-use crate::sweep::{Group, over_seeds};
+use crate::measure::analysis::{
+    BandShape, Estimate, PressureLevel, Results, SCAN_RANGES, band_shape,
+};
+use crate::sweep::{Group, mean_sd, opt, over_seeds, pm};
 use crate::trade::table_one;
-
-/// "x ± e" with `digits` decimals after scaling, "–" where missing.
-fn pm(v: Option<Estimate>, scale: f64, digits: usize) -> String {
-    v.map_or("–".into(), |(x, e)| {
-        if e == 0.0 {
-            format!("{:.*}", digits, x * scale)
-        } else {
-            format!("{:.*} ± {:.*}", digits, x * scale, digits, e * scale)
-        }
-    })
-}
-
-fn opt(v: Option<f64>, scale: f64, digits: usize) -> String {
-    v.map_or("–".into(), |v| format!("{:.*}", digits, v * scale))
-}
 
 /// Mean and standard deviation of eq. (5)'s A1 or A2 over the heights inside the run's
 /// fit range.
@@ -224,16 +211,26 @@ fn fit_ranges(groups: &[Group]) -> String {
     );
     for g in groups {
         for range in SCAN_RANGES {
-            let shape = |r: &Results| band_shape(&r.bands, r.fill_height, r.split_radius, range);
+            let shapes: Vec<BandShape> = g
+                .runs
+                .iter()
+                .map(|m| {
+                    let r = &m.results;
+                    band_shape(&r.bands, r.fill_height, r.split_radius, range)
+                })
+                .collect();
+            let col = |pick: fn(&BandShape) -> Option<Estimate>, scale| {
+                pm(mean_sd(shapes.iter().map(pick)), scale, 2)
+            };
             s += &format!(
                 "| {} | {}–{} | {} | {} | {} | {} |\n",
                 g.kc,
                 range.0,
                 range.1,
-                pm(over_seeds(&g.runs, |r| shape(r).beta_consistent), 1.0, 2),
-                pm(over_seeds(&g.runs, |r| shape(r).beta_printed), 1.0, 2),
-                pm(over_seeds(&g.runs, |r| shape(r).ries_width_top), 1e3, 2),
-                pm(over_seeds(&g.runs, |r| shape(r).ries_gamma), 1.0, 2),
+                col(|b| b.beta_consistent, 1.0),
+                col(|b| b.beta_printed, 1.0),
+                col(|b| b.ries_width_top, 1e3),
+                col(|b| b.ries_gamma, 1.0),
             );
         }
     }

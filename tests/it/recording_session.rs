@@ -496,8 +496,7 @@ fn a_web_run_serves_the_viewer_saves_the_stream_and_serves_on_until_ctrl_c() {
         .spawn()
         .unwrap();
     let mut stderr = crate::common::bin::StderrLines::of(&mut child);
-    let mut wait_for = |what: &str| stderr.wait_for(what);
-    let opened = wait_for("web viewer: open");
+    let opened = stderr.wait_for("web viewer: open");
     assert!(
         opened.contains(&format!(
             "http://127.0.0.1:{web_port}/?url=rerun%2Bhttp://127.0.0.1:{grpc_port}/proxy"
@@ -505,7 +504,7 @@ fn a_web_run_serves_the_viewer_saves_the_stream_and_serves_on_until_ctrl_c() {
         "{opened}"
     );
     assert!(http_get(web_port, "/").starts_with(b"HTTP/1.1 200"));
-    wait_for("goes on serving it");
+    stderr.wait_for("goes on serving it");
     let page = http_get(web_port, "/");
     assert!(page.starts_with(b"HTTP/1.1 200"), "served after the run");
     let saved = dir.join(format!(
