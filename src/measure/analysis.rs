@@ -86,8 +86,9 @@ pub struct BandPdfs {
 }
 
 /// Version of the layout of results.json ([`Results`]): 2 names every value-with-error
-/// pair `{"value", "error"}`.
-pub const RESULTS_SCHEMA: u32 = 2;
+/// pair `{"value", "error"}`; 3 takes `mean_force_bottom` (and so Bo) over the contacts
+/// between mobile particles only, unless `wall_layers`.
+pub const RESULTS_SCHEMA: u32 = 3;
 
 /// Everything [`analyze`] derives, SI units.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
@@ -131,7 +132,8 @@ pub struct Results {
     /// the range's upper end (the paper's text for Bo > 1) \[m\].
     #[serde(with = "crate::measure::estimate::optional", default)]
     pub width_top_table_one: Option<Estimate>,
-    /// ⟨f⟩ within two mean diameters of the bottom \[N\], f_m at δmax^p \[N\], Bo (eq. 4).
+    /// ⟨f⟩ within two mean diameters of the bottom, over the contacts between mobile
+    /// particles unless `wall_layers` \[N\]; f_m at δmax^p \[N\]; Bo (eq. 4).
     pub mean_force_bottom: f64,
     pub max_pull_off_force: f64,
     pub bond_number: f64,
@@ -326,7 +328,7 @@ pub fn analyze(
     let d = 2.0 * mean_radius;
     let bands = bands_per_height(&fields, &avg.grid, height, d);
     let top = bands.last().copied();
-    let (mean_force_bottom, bond_number) = bottom_bond(&fields, law, mean_radius, d);
+    let (mean_force_bottom, bond_number) = bottom_bond(avg, law, mean_radius, d);
 
     // Eqs. (6)-(7) over Table I's range for this Bo, unless a range is set.
     let fit_range = options
@@ -398,16 +400,15 @@ pub fn analyze(
 }
 
 /// The global Bond number (eq. 4) from ⟨f⟩ of the contacts within two mean diameters of
-/// the bottom: (⟨f⟩, Bo).
-fn bottom_bond(fields: &[BinFields], law: &Law, mean_radius: f64, d: f64) -> (f64, f64) {
-    let (mut fsum, mut fcount) = (0.0, 0.0);
-    for b in fields {
-        if b.z < 2.0 * d {
-            fsum += b.mean_force * b.contacts;
-            fcount += b.contacts;
-        }
-    }
-    let mean_force_bottom = if fcount > 0.0 { fsum / fcount } else { 0.0 };
+/// the bottom (bin centres below 2⟨d⟩): (⟨f⟩, Bo). The contacts are those of the force
+/// histograms, so between mobile particles unless `wall_layers`: a contact with the glued
+/// floor is a wall contact, and each carries about twice the force of one between grains
+/// (docs/validation.md, Bond numbers).
+fn bottom_bond(avg: &FieldAverage, law: &Law, mean_radius: f64, d: f64) -> (f64, f64) {
+    let bins: Vec<usize> = (0..avg.grid.len())
+        .filter(|&k| avg.grid.centre(k).1 < 2.0 * d)
+        .collect();
+    let mean_force_bottom = avg.forces.distribution(&bins, Class::All).mean_force;
     let bond_number = if mean_force_bottom > 0.0 {
         global_bond_number(law, mean_radius, mean_force_bottom)
     } else {

@@ -13,7 +13,8 @@ pub struct Stats {
     pub coordination: f64,
     /// Fraction of touching contacts with a negative (attractive) normal force.
     pub attractive_fraction: f64,
-    /// Mean normal force per contact within two mean diameters of the bottom \[N\].
+    /// Mean normal force per contact between mobile particles within two mean diameters
+    /// of the bottom \[N\] (a contact with the glued floor is a wall contact).
     pub mean_force_bottom: f64,
     /// f_m / ⟨f⟩ with ⟨f⟩ = `mean_force_bottom` (eq. 4).
     pub bond_number: f64,
@@ -41,7 +42,7 @@ pub fn stats(sim: &Simulation, mean_radius: f64) -> Stats {
         if out.normal_force < 0.0 {
             attractive += 1;
         }
-        if 0.5 * (p.pos[i].z + p.pos[j].z) < layer {
+        if 0.5 * (p.pos[i].z + p.pos[j].z) < layer && p.is_mobile(i) && p.is_mobile(j) {
             bottom_sum += out.normal_force;
             bottom_n += 1;
         }

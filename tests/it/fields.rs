@@ -3,7 +3,9 @@
 use std::sync::OnceLock;
 
 use glam::DVec3;
+use shearband::measure::analysis::{AnalysisOptions, analyze, radius_moments};
 use shearband::measure::fields::{FieldAverage, Grid};
+use shearband::measure::stats::stats;
 use shearband::params::Params;
 use shearband::particles::Kind;
 use shearband::prepare::{bed_height, prepare_bed};
@@ -209,4 +211,61 @@ fn the_window_between_two_states_of_an_average_is_the_average_of_its_own_snapsho
     // An average is not a later state of another run's, nor of itself.
     assert!(later.since(&whole).is_err());
     assert!(whole.since(&whole).is_err());
+}
+
+#[test]
+fn bottom_force_is_between_grains_and_not_onto_the_glued_floor() {
+    // Eq. (4)'s ⟨f⟩ is the force scale of the material where the band starts: the contacts
+    // between mobile grains within two mean diameters of the bottom. A grain of the first
+    // layer rests on a few glued floor particles, so each floor contact carries more: 1.17
+    // times as much in this settled bed, about twice in the sheared `standard` bed
+    // (docs/validation.md, Bond numbers).
+    let (_, sim) = bed();
+    let g = grid(sim);
+    let mut avg = FieldAverage::new(g, false);
+    avg.accumulate(sim);
+    let results = analyze(
+        &avg,
+        &sim.law,
+        radius_moments(&sim.particles),
+        sim.cell.split_radius,
+        bed_height(&sim.particles),
+        AnalysisOptions::default(),
+    );
+    // The same mean taken directly from the pairs, and that of the floor's contacts.
+    let p = &sim.particles;
+    let d = g.size;
+    let (mut grains, mut floor) = ((0.0, 0.0), (0.0, 0.0));
+    for (pair, out) in sim.neighbors.pairs.iter().zip(&sim.pair_forces) {
+        let (i, j) = (pair.i as usize, pair.j as usize);
+        let mid = 0.5 * (p.pos[i] + sim.cell.image(pair.image).apply(p.pos[j]));
+        if out.overlap <= 0.0 || g.bin(mid.truncate().length(), mid.z).is_none() || mid.z >= 2.0 * d
+        {
+            continue;
+        }
+        let sum = match (p.is_mobile(i), p.is_mobile(j)) {
+            (true, true) => &mut grains,
+            (false, false) => continue,
+            _ => &mut floor,
+        };
+        sum.0 += out.normal_force;
+        sum.1 += 1.0;
+    }
+    let (grains, floor) = (grains.0 / grains.1, floor.0 / floor.1);
+    println!(
+        "<f> bottom {:.4e} N: between grains {grains:.4e} N, onto the floor {floor:.4e} N",
+        results.mean_force_bottom
+    );
+    assert!(
+        (results.mean_force_bottom - grains).abs() < 1e-12 * grains,
+        "{} against {grains}",
+        results.mean_force_bottom
+    );
+    assert!(floor > 1.1 * grains, "floor {floor} N, grains {grains} N");
+    // The live scalar takes the same contacts (over the whole gap, not only the grid's).
+    let live = stats(sim, 0.5 * d).mean_force_bottom;
+    assert!(
+        (live - grains).abs() < 0.02 * grains,
+        "live {live} N, grains {grains} N"
+    );
 }
