@@ -402,8 +402,8 @@ pub fn analyze(
 /// The global Bond number (eq. 4) from ⟨f⟩ of the contacts within two mean diameters of
 /// the bottom (bin centres below 2⟨d⟩): (⟨f⟩, Bo). The contacts are those of the force
 /// histograms, so between mobile particles unless `wall_layers`: a contact with the glued
-/// floor is a wall contact, and each carries about twice the force of one between grains
-/// (docs/validation.md, Bond numbers).
+/// floor is a wall contact and carries more force than one between grains (twice as much
+/// in the sheared `standard` bed: docs/validation.md, Bond numbers).
 fn bottom_bond(avg: &FieldAverage, law: &Law, mean_radius: f64, d: f64) -> (f64, f64) {
     let bins: Vec<usize> = (0..avg.grid.len())
         .filter(|&k| avg.grid.centre(k).1 < 2.0 * d)
