@@ -1,5 +1,5 @@
-//! Progress bars on stderr (hidden when stderr is not a terminal): settling a bed, and
-//! shearing it.
+//! Progress on stderr: bars for settling a bed and for shearing it, and, where stderr is
+//! not a terminal (a batch job's log) and the bars are hidden, plain lines.
 
 use indicatif::{ProgressBar, ProgressStyle};
 use shearband::prepare::SettleProgress;
@@ -32,4 +32,43 @@ pub fn shear_bar(steps: u64) -> ProgressBar {
             .progress_chars("=> "),
     );
     bar
+}
+
+/// Plain progress lines per run: one at every 5 %.
+pub const LOG_MARKS: u64 = 20;
+
+/// A plain progress line: how far the run is, its state, its rate and the wall time to go.
+pub fn log_line(step: u64, target: u64, status: &str, rate: f64, to_go_s: f64) -> String {
+    format!(
+        "{:.0} % of the run ({step} of {target} steps): {status} | {rate:.2e} particle-steps/s, \
+         about {} to go",
+        100.0 * step as f64 / target as f64,
+        wall_time(to_go_s)
+    )
+}
+
+/// Seconds as a person reads them in a log: "40 s", "12 min", "2 h 05 min".
+fn wall_time(seconds: f64) -> String {
+    let s = seconds.max(0.0).round() as u64;
+    match s {
+        0..=99 => format!("{s} s"),
+        100..=5999 => format!("{} min", (s + 30) / 60),
+        _ => {
+            let m = (s + 30) / 60;
+            format!("{} h {:02} min", m / 60, m % 60)
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn wall_times_read_as_seconds_minutes_or_hours() {
+        assert_eq!(wall_time(40.4), "40 s");
+        assert_eq!(wall_time(725.0), "12 min");
+        assert_eq!(wall_time(7500.0), "2 h 05 min");
+        assert_eq!(wall_time(-3.0), "0 s");
+    }
 }

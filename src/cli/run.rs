@@ -9,7 +9,7 @@ use shearband::session::Session;
 
 use super::args::RunArgs;
 use super::open::open_session;
-use super::progress::shear_bar;
+use super::progress::{LOG_MARKS, log_line, shear_bar};
 use super::signals::Stop;
 
 pub fn run(args: &RunArgs) -> anyhow::Result<()> {
@@ -126,6 +126,7 @@ fn shear_to(session: &mut Session, target: u64) -> anyhow::Result<Option<u64>> {
     let chunk = (target / 200).max(1);
     let start_steps = session.sim.steps;
     let t0 = Instant::now();
+    let mut logged = LOG_MARKS * start_steps / target.max(1);
     while session.sim.steps < target {
         let next = (session.sim.steps + chunk).min(target);
         if !session.run_until(next)? {
@@ -133,9 +134,20 @@ fn shear_to(session: &mut Session, target: u64) -> anyhow::Result<Option<u64>> {
             return Ok(Some(session.sim.steps));
         }
         progress.set_position(session.sim.steps - start_steps);
-        let rate = (session.sim.steps - start_steps) as f64 * session.sim.particles.len() as f64
-            / t0.elapsed().as_secs_f64();
+        let steps_per_second =
+            (session.sim.steps - start_steps) as f64 / t0.elapsed().as_secs_f64();
+        let rate = steps_per_second * session.sim.particles.len() as f64;
         progress.set_message(format!("{} | {rate:.2e} p-steps/s", session.status()));
+        // A batch job's log has no bar: it gets a plain line at every 5 % of the run instead.
+        let mark = LOG_MARKS * session.sim.steps / target;
+        if progress.is_hidden() && mark > logged && session.sim.steps < target {
+            logged = mark;
+            let to_go = (target - session.sim.steps) as f64 / steps_per_second;
+            eprintln!(
+                "{}",
+                log_line(session.sim.steps, target, &session.status(), rate, to_go)
+            );
+        }
     }
     progress.finish_and_clear();
     Ok(None)

@@ -1,5 +1,6 @@
 //! The teaching command `contact` prints Fig. 1 of the paper as CSV; the built-in presets
-//! resolve from any folder, and `check --print` gives a preset file that reproduces them.
+//! resolve from any folder, and `check --print` gives a preset file that reproduces them; a
+//! run whose stderr is not a terminal (a batch job's log) reports its progress in plain lines.
 
 use std::process::Command;
 
@@ -84,4 +85,68 @@ fn built_in_presets_resolve_anywhere_and_print_as_a_preset_file() {
     assert_eq!(bad.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&bad.stderr).contains("quick, teaching, standard, paper"));
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_run_logged_to_a_file_reports_its_progress_every_five_percent() {
+    use crate::common::bin::{ok, shearband};
+    use crate::common::scene;
+    let params = scene::tiny_params();
+    let dir = scene::scratch("progress-log");
+    let preset = scene::write_preset(&params, &dir);
+    let duration = 0.01;
+    let out = ok(shearband(
+        &dir,
+        &[
+            "run",
+            "--preset",
+            preset.to_str().unwrap(),
+            "--duration",
+            "0.01",
+            "--no-record",
+        ],
+    ));
+    let text = String::from_utf8_lossy(&out.stderr);
+    let lines: Vec<&str> = text
+        .lines()
+        .filter(|l| l.contains("% of the run"))
+        .collect();
+    // One line at each 5 % of the run but the last: 19.
+    assert_eq!(lines.len(), 19, "{text}");
+    for (k, line) in lines.iter().enumerate() {
+        let percent: f64 = line.split(" % ").next().unwrap().parse().unwrap();
+        let steps: Vec<u64> = line
+            .split_once('(')
+            .unwrap()
+            .1
+            .split_whitespace()
+            .filter_map(|w| w.parse().ok())
+            .collect();
+        let (step, target) = (steps[0], steps[1]);
+        // The k-th line comes at the first chunk (1/200 of the run) past 5(k + 1) %.
+        let expected = 5.0 * (k + 1) as f64;
+        assert!(
+            percent >= expected - 0.5 && percent <= expected + 1.0,
+            "{line}"
+        );
+        assert!(step < target, "{line}");
+        // The state it names is at that step: t = step · dt of a run of `duration`.
+        let t: f64 = line
+            .split("t = ")
+            .nth(1)
+            .unwrap()
+            .split(' ')
+            .next()
+            .unwrap()
+            .parse()
+            .unwrap();
+        assert!(
+            (t - duration * step as f64 / target as f64).abs() < 1e-3,
+            "{line}"
+        );
+        assert!(
+            line.contains("particle-steps/s, about ") && line.ends_with(" to go"),
+            "{line}"
+        );
+    }
 }
