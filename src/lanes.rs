@@ -1,9 +1,11 @@
-//! Eight contacts at once: f64 lanes, masks over them, and 3-vectors of lanes.
+//! Contacts at once: f64 lanes, masks over them, and 3-vectors of lanes.
 //!
 //! The pair kernel evaluates the contacts of consecutive list pairs in the lanes of one
-//! instruction stream, so each arithmetic instruction serves eight contacts. On a host with
-//! AVX-512 (the build targets the host CPU, `.cargo/config.toml`) a [`Lanes`] is one
-//! 512-bit register and a [`Mask`] one mask register; elsewhere both are two `wide::f64x4`.
+//! instruction stream, so each arithmetic instruction serves [`LANES`] contacts. On a host
+//! with AVX-512 (the build targets the host CPU, `.cargo/config.toml`) a [`Lanes`] is eight
+//! lanes in one 512-bit register and a [`Mask`] one mask register; elsewhere both are four
+//! lanes in one `wide::f64x4` (one AVX2 register): eight there, in two registers, leave the
+//! kernel too few of AVX2's sixteen (docs/performance.md, Lanes).
 //! Every operation here is the IEEE operation of the scalar code (`glam::DVec3`) in the
 //! same order, so a lane gives the same bits as the scalar path, on any CPU.
 
@@ -14,14 +16,16 @@ pub use imp::{Lanes, Mask};
 #[cfg(not(all(target_arch = "x86_64", target_feature = "avx512f")))]
 use portable as imp;
 
-/// Contacts evaluated together.
-pub const LANES: usize = 8;
+/// Contacts evaluated together: the f64 lanes of one register.
+pub const LANES: usize = imp::WIDTH;
 
 #[cfg(all(target_arch = "x86_64", target_feature = "avx512f"))]
 mod imp {
     use std::arch::x86_64::*;
 
-    use super::LANES;
+    /// The f64 lanes of an AVX-512 register.
+    pub const WIDTH: usize = 8;
+    use WIDTH as LANES;
 
     /// An AVX-512F intrinsic. SAFETY: this module is compiled only where the whole build
     /// targets AVX-512F (`cfg(target_feature)`), so the instructions exist.
@@ -170,87 +174,79 @@ mod imp {
     binary!(Div, div, _mm512_div_pd);
 }
 
-/// The lanes where the build does not target AVX-512; compiled for the tests everywhere,
-/// so that a native build checks it against the AVX-512 lanes.
+/// The lanes where the build does not target AVX-512: four, one `wide::f64x4`. Compiled
+/// for the tests everywhere, so that a native build checks them against the AVX-512 lanes.
 #[cfg(any(test, not(all(target_arch = "x86_64", target_feature = "avx512f"))))]
 mod portable {
     use wide::{CmpGe, CmpGt, CmpLt, f64x4};
 
-    use super::LANES;
+    /// The f64 lanes of an `f64x4` (an AVX2 register).
+    pub const WIDTH: usize = 4;
+    use WIDTH as LANES;
 
-    /// `f` on the low halves, then on the high halves.
-    #[inline(always)]
-    fn halves<T>(a: [f64x4; 2], b: [f64x4; 2], f: impl Fn(f64x4, f64x4) -> T) -> [T; 2] {
-        [f(a[0], b[0]), f(a[1], b[1])]
-    }
-
-    /// Eight f64 lanes, two `f64x4` (low lanes first).
+    /// Four f64 lanes.
     #[derive(Clone, Copy)]
-    pub struct Lanes([f64x4; 2]);
+    pub struct Lanes(f64x4);
 
     /// One flag per lane: all bits set or clear, as `f64x4` comparisons give.
     #[derive(Clone, Copy, Debug, PartialEq)]
-    pub struct Mask([f64x4; 2]);
+    pub struct Mask(f64x4);
 
     impl Lanes {
         #[inline(always)]
         pub fn new(v: [f64; LANES]) -> Self {
-            Self([
-                f64x4::new([v[0], v[1], v[2], v[3]]),
-                f64x4::new([v[4], v[5], v[6], v[7]]),
-            ])
+            Self(f64x4::new(v))
         }
 
         #[inline(always)]
         pub fn splat(x: f64) -> Self {
-            Self([f64x4::splat(x); 2])
+            Self(f64x4::splat(x))
         }
 
         #[inline(always)]
         pub fn to_array(self) -> [f64; LANES] {
-            let (lo, hi) = (self.0[0].to_array(), self.0[1].to_array());
-            std::array::from_fn(|l| if l < 4 { lo[l] } else { hi[l - 4] })
+            self.0.to_array()
         }
 
         #[inline(always)]
         pub fn sqrt(self) -> Self {
-            Self(self.0.map(f64x4::sqrt))
+            Self(self.0.sqrt())
         }
 
         #[inline(always)]
         pub fn min(self, o: Self) -> Self {
-            Self(halves(self.0, o.0, f64x4::min))
+            Self(self.0.min(o.0))
         }
 
         #[inline(always)]
         pub fn max(self, o: Self) -> Self {
-            Self(halves(self.0, o.0, f64x4::max))
+            Self(self.0.max(o.0))
         }
 
         #[inline(always)]
         pub fn cmp_lt(self, o: Self) -> Mask {
-            Mask(halves(self.0, o.0, |a, b| a.cmp_lt(b)))
+            Mask(self.0.cmp_lt(o.0))
         }
 
         #[inline(always)]
         pub fn cmp_gt(self, o: Self) -> Mask {
-            Mask(halves(self.0, o.0, |a, b| a.cmp_gt(b)))
+            Mask(self.0.cmp_gt(o.0))
         }
 
         #[inline(always)]
         pub fn cmp_ge(self, o: Self) -> Mask {
-            Mask(halves(self.0, o.0, |a, b| a.cmp_ge(b)))
+            Mask(self.0.cmp_ge(o.0))
         }
 
         /// The value where `mask` is set, +0 elsewhere (one AND).
         #[inline(always)]
         pub fn masked(self, mask: Mask) -> Self {
-            Self(halves(self.0, mask.0, |a, m| a & m))
+            Self(self.0 & mask.0)
         }
 
         /// `s[l]` in the first `count` lanes, +0 in the others. Only a block's last group
-        /// is short, so full groups take a predictable branch to two plain loads instead
-        /// of a copy of variable length.
+        /// is short, so full groups take a predictable branch to a plain load instead of a
+        /// copy of variable length.
         #[inline(always)]
         pub fn load(s: &[f64], count: usize) -> Self {
             let mut v = [0.0; LANES];
@@ -286,15 +282,12 @@ mod portable {
         /// `t` in the lanes where the mask is set, `f` elsewhere.
         #[inline(always)]
         pub fn blend(self, t: Lanes, f: Lanes) -> Lanes {
-            Lanes([
-                self.0[0].blend(t.0[0], f.0[0]),
-                self.0[1].blend(t.0[1], f.0[1]),
-            ])
+            Lanes(self.0.blend(t.0, f.0))
         }
 
         #[inline(always)]
         pub fn and(self, o: Self) -> Self {
-            Self(halves(self.0, o.0, |a, b| a & b))
+            Self(self.0 & o.0)
         }
     }
 
@@ -304,7 +297,7 @@ mod portable {
                 type Output = Self;
                 #[inline(always)]
                 fn $method(self, o: Self) -> Self {
-                    Self(halves(self.0, o.0, |a, b| a.$method(b)))
+                    Self(self.0.$method(o.0))
                 }
             }
         };
@@ -315,7 +308,7 @@ mod portable {
         type Output = Self;
         #[inline(always)]
         fn neg(self) -> Self {
-            Self(self.0.map(|x| x ^ f64x4::splat(-0.0)))
+            Self(self.0 ^ f64x4::splat(-0.0))
         }
     }
 
@@ -436,8 +429,8 @@ impl V3Lanes {
 /// The components of a [`V3Lanes`] as arrays. Reading a lane assembles its vector from
 /// three 8-byte loads: a `[DVec3; LANES]` built in memory from the registers would be
 /// read back with loads that straddle its stores, which stalls store forwarding. Each
-/// array fills its own 64-byte line: were they closer, LLVM would merge the three loads
-/// into one masked 512-bit load across them (on AVX-512 hosts), which stalls the same way.
+/// array fills its own 64-byte line on AVX-512 hosts: were they closer, LLVM would merge the
+/// three loads into one masked 512-bit load across them, which stalls the same way.
 #[derive(Clone, Copy, Debug)]
 #[repr(C, align(64))]
 pub struct Split {
@@ -446,6 +439,7 @@ pub struct Split {
     z: [f64; LANES],
 }
 
+#[cfg(all(target_arch = "x86_64", target_feature = "avx512f"))]
 const _: () = assert!(
     (LANES * 8).is_multiple_of(64),
     "Split's arrays must fill whole lines"
@@ -534,7 +528,9 @@ mod tests {
         let (va, vb) = (V3Lanes::from_lanes(&a), V3Lanes::from_lanes(&b));
         let dot = va.dot(vb).to_array();
         let cross = va.cross(vb).to_lanes();
-        let s = [0.5, -3.0, 1e-7, 2.0, -0.0, 7.5, 1e300, -1e-300];
+        // The extremes first, so that four lanes have them too.
+        let s: [f64; LANES] =
+            std::array::from_fn(|l| [-0.0, 1e300, -1e-300, -3.0, 0.5, 1e-7, 2.0, 7.5][l]);
         let scaled = va.scale(Lanes::new(s)).to_lanes();
         let negated = (-va).to_lanes();
         for l in 0..LANES {
@@ -584,57 +580,71 @@ mod tests {
         }
     }
 
-    /// The portable lanes (two `f64x4`) give the bits of the lanes in use, operation by
-    /// operation: on an AVX-512 build this checks the fallback that other machines run.
+    /// The portable lanes give the bits of the lanes in use, four lanes at a time,
+    /// operation by operation: on an AVX-512 build this checks the four lanes that other
+    /// machines run.
     #[test]
     fn portable_lanes_give_the_bits_of_the_lanes_in_use() {
-        use super::portable;
+        use super::portable::{self, WIDTH};
+        type P = portable::Lanes;
+        /// An operation on four lanes of each operand, with the count cut to them.
+        type Op<'a, T> = &'a dyn Fn(P, P, usize) -> T;
         let (a, b) = (scalars(0.2), scalars(4.1));
         let (va, vb) = (Lanes::new(a), Lanes::new(b));
-        let (pa, pb) = (portable::Lanes::new(a), portable::Lanes::new(b));
         let bits = |v: [f64; LANES]| v.map(f64::to_bits);
-        let pairs = [
-            ((va + vb).to_array(), (pa + pb).to_array()),
-            ((va - vb).to_array(), (pa - pb).to_array()),
-            ((va * vb).to_array(), (pa * pb).to_array()),
-            ((va / vb).to_array(), (pa / pb).to_array()),
-            ((va * va).sqrt().to_array(), (pa * pa).sqrt().to_array()),
-            (va.min(vb).to_array(), pa.min(pb).to_array()),
-            (va.max(vb).to_array(), pa.max(pb).to_array()),
-            ((-va).to_array(), (-pa).to_array()),
+        let part = |v: &[f64; LANES], k: usize| -> [f64; WIDTH] {
+            std::array::from_fn(|l| v[WIDTH * k + l])
+        };
+        // `f` on each four lanes of `a` and `b`, and `count` cut to each four, put together.
+        let in_parts = |f: Op<P>, count: usize| -> [u64; LANES] {
+            let parts: Vec<[f64; WIDTH]> = (0..LANES / WIDTH)
+                .map(|k| {
+                    let c = count.saturating_sub(WIDTH * k).min(WIDTH);
+                    f(P::new(part(&a, k)), P::new(part(&b, k)), c).to_array()
+                })
+                .collect();
+            std::array::from_fn(|l| parts[l / WIDTH][l % WIDTH].to_bits())
+        };
+        let pairs: [([f64; LANES], Op<P>); 8] = [
+            ((va + vb).to_array(), &|x, y, _| x + y),
+            ((va - vb).to_array(), &|x, y, _| x - y),
+            ((va * vb).to_array(), &|x, y, _| x * y),
+            ((va / vb).to_array(), &|x, y, _| x / y),
+            ((va * va).sqrt().to_array(), &|x, _, _| (x * x).sqrt()),
+            (va.min(vb).to_array(), &|x, y, _| x.min(y)),
+            (va.max(vb).to_array(), &|x, y, _| x.max(y)),
+            ((-va).to_array(), &|x, _, _| -x),
         ];
-        for (got, want) in pairs {
-            assert_eq!(bits(got), bits(want));
+        for (got, f) in pairs {
+            assert_eq!(bits(got), in_parts(f, LANES));
         }
         let (one, zero) = (Lanes::splat(1.0), Lanes::splat(0.0));
-        let (p_one, p_zero) = (portable::Lanes::splat(1.0), portable::Lanes::splat(0.0));
-        let masks = [
-            (va.cmp_lt(vb), pa.cmp_lt(pb)),
-            (va.cmp_gt(vb), pa.cmp_gt(pb)),
-            (
-                va.cmp_ge(vb).and(Mask::first(3)),
-                pa.cmp_ge(pb).and(portable::Mask::first(3)),
-            ),
+        let (p_one, p_zero) = (P::splat(1.0), P::splat(0.0));
+        let masks: [(Mask, Op<portable::Mask>); 3] = [
+            (va.cmp_lt(vb), &|x, y, _| x.cmp_lt(y)),
+            (va.cmp_gt(vb), &|x, y, _| x.cmp_gt(y)),
+            (va.cmp_ge(vb).and(Mask::first(3)), &|x, y, c| {
+                x.cmp_ge(y).and(portable::Mask::first(c))
+            }),
         ];
         for (m, pm) in masks {
-            assert_eq!(
-                bits(m.blend(one, zero).to_array()),
-                bits(pm.blend(p_one, p_zero).to_array())
-            );
-            assert_eq!(
-                bits(va.masked(m).to_array()),
-                bits(pa.masked(pm).to_array())
-            );
+            let flags = |x: P, y: P, c: usize| pm(x, y, c).blend(p_one, p_zero);
+            assert_eq!(bits(m.blend(one, zero).to_array()), in_parts(&flags, 3));
+            let kept = |x: P, y: P, c: usize| x.masked(pm(x, y, c));
+            assert_eq!(bits(va.masked(m).to_array()), in_parts(&kept, 3));
         }
         for count in 0..=LANES {
-            let (mut s, mut ps) = ([7.0; LANES], [7.0; LANES]);
+            let mut s = [7.0; LANES];
             Lanes::load(&b, count).store(&mut s, count);
-            portable::Lanes::load(&b, count).store(&mut ps, count);
+            let (mut ps, mut loaded) = ([7.0; LANES], [0.0; LANES]);
+            for k in 0..LANES / WIDTH {
+                let c = count.saturating_sub(WIDTH * k).min(WIDTH);
+                P::load(&b[WIDTH * k..], c).store(&mut ps[WIDTH * k..], c);
+                loaded[WIDTH * k..][..WIDTH]
+                    .copy_from_slice(&P::load(&b[WIDTH * k..], c).to_array());
+            }
             assert_eq!(bits(s), bits(ps));
-            assert_eq!(
-                bits(Lanes::load(&b, count).to_array()),
-                bits(portable::Lanes::load(&b, count).to_array())
-            );
+            assert_eq!(bits(Lanes::load(&b, count).to_array()), bits(loaded));
         }
     }
 
@@ -643,7 +653,7 @@ mod tests {
         let a = lanes(0.7);
         let va = V3Lanes::from_lanes(&a);
         let even = Lanes::new(std::array::from_fn(|l| (l % 2) as f64)).cmp_lt(Lanes::splat(0.5));
-        let first = Mask::first(5);
+        let first = Mask::first(LANES - 1);
         let (masked, split) = (va.masked(even).to_lanes(), va.split());
         let both = va.masked(even.and(first)).to_lanes();
         let angles: [f64; LANES] = std::array::from_fn(|l| 0.3 * l as f64 - 1.0);
@@ -656,7 +666,7 @@ mod tests {
         for l in 0..LANES {
             let want = if l % 2 == 0 { a[l] } else { DVec3::ZERO };
             assert_eq!(masked[l], want);
-            assert_eq!(both[l], if l < 5 { want } else { DVec3::ZERO });
+            assert_eq!(both[l], if l < LANES - 1 { want } else { DVec3::ZERO });
             assert_eq!(split.get(l), a[l]);
             assert_eq!(turned[l], rot[l].apply(a[l]));
         }
