@@ -502,24 +502,15 @@ fn alpha_f0_levels(root: &Area, res: &Results) -> anyhow::Result<()> {
             .draw()
             .map_err(plot_err)?;
         paper_band(&mut chart, (p0, p1), paper)?;
-        let blue = PALETTE[0];
-        chart
-            .draw_series(
-                pts.iter()
-                    .map(|&(p, v, e)| ErrorBar::new_vertical(p, v - e, v, v + e, blue.filled(), 6)),
-            )
-            .map_err(plot_err)?
-            .label("this run, amplitude free")
-            .legend(move |(x, y)| Circle::new((x + 10, y), 3, blue.filled()));
-        let red = PALETTE[1];
-        chart
-            .draw_series(
-                unit.iter()
-                    .map(|&(p, v, e)| ErrorBar::new_vertical(p, v - e, v, v + e, red.filled(), 6)),
-            )
-            .map_err(plot_err)?
-            .label("this run, amplitude 1")
-            .legend(move |(x, y)| Circle::new((x + 10, y), 3, red.filled()));
+        for (points, colour, fit) in [(&pts, PALETTE[0], "free"), (&unit, PALETTE[1], "1")] {
+            chart
+                .draw_series(points.iter().map(|&(p, v, e)| {
+                    ErrorBar::new_vertical(p, v - e, v, v + e, colour.filled(), 6)
+                }))
+                .map_err(plot_err)?
+                .label(format!("this run, amplitude {fit}"))
+                .legend(move |(x, y)| Circle::new((x + 10, y), 3, colour.filled()));
+        }
         legend!(chart)?;
     }
     Ok(())

@@ -443,13 +443,21 @@ fn pressure_trend(g: &Group, reading: Reading) -> Option<String> {
     ))
 }
 
-/// Least-squares slope of y against x.
-fn slope(points: &[(f64, f64)]) -> f64 {
+/// The centred sums of (x, y): Σ(x − x̄)², Σ(x − x̄)(y − ȳ), Σ(y − ȳ)².
+fn centred_sums(points: &[(f64, f64)]) -> (f64, f64, f64) {
     let n = points.len() as f64;
     let mx = points.iter().map(|q| q.0).sum::<f64>() / n;
     let my = points.iter().map(|q| q.1).sum::<f64>() / n;
-    let sxx: f64 = points.iter().map(|q| (q.0 - mx).powi(2)).sum();
-    points.iter().map(|q| (q.0 - mx) * (q.1 - my)).sum::<f64>() / sxx
+    points.iter().fold((0.0, 0.0, 0.0), |(xx, xy, yy), q| {
+        let (dx, dy) = (q.0 - mx, q.1 - my);
+        (xx + dx * dx, xy + dx * dy, yy + dy * dy)
+    })
+}
+
+/// Least-squares slope of y against x.
+fn slope(points: &[(f64, f64)]) -> f64 {
+    let (sxx, sxy, _) = centred_sums(points);
+    sxy / sxx
 }
 
 /// Spearman's rank correlation of (x, y): Pearson's correlation of their ranks, ties
@@ -475,14 +483,7 @@ fn spearman(points: &[(f64, f64)]) -> f64 {
     };
     let (rx, ry) = (ranks(|q| q.0), ranks(|q| q.1));
     let pairs: Vec<(f64, f64)> = rx.into_iter().zip(ry).collect();
-    let n = pairs.len() as f64;
-    let (mx, my) = (
-        pairs.iter().map(|q| q.0).sum::<f64>() / n,
-        pairs.iter().map(|q| q.1).sum::<f64>() / n,
-    );
-    let sxy: f64 = pairs.iter().map(|q| (q.0 - mx) * (q.1 - my)).sum();
-    let sxx: f64 = pairs.iter().map(|q| (q.0 - mx).powi(2)).sum();
-    let syy: f64 = pairs.iter().map(|q| (q.1 - my).powi(2)).sum();
+    let (sxx, sxy, syy) = centred_sums(&pairs);
     if sxx > 0.0 && syy > 0.0 {
         sxy / (sxx * syy).sqrt()
     } else {
