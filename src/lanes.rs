@@ -4,8 +4,8 @@
 //! instruction stream, so each arithmetic instruction serves [`LANES`] contacts. On a host
 //! with AVX-512 (the build targets the host CPU, `.cargo/config.toml`) a [`Lanes`] is eight
 //! lanes in one 512-bit register and a [`Mask`] one mask register; elsewhere both are four
-//! lanes in one `wide::f64x4` (one AVX2 register): eight there, in two registers, leave the
-//! kernel too few of AVX2's sixteen (docs/performance.md, Lanes).
+//! lanes in one `wide::f64x4` (one AVX2 register), which run faster there than eight in
+//! two registers (docs/performance.md, Lanes).
 //! Every operation here is the IEEE operation of the scalar code (`glam::DVec3`) in the
 //! same order, so a lane gives the same bits as the scalar path, on any CPU.
 
