@@ -102,7 +102,7 @@ fn a_run_logged_to_a_file_reports_its_progress_every_five_percent() {
             "--preset",
             preset.to_str().unwrap(),
             "--duration",
-            "0.01",
+            &duration.to_string(),
             "--no-record",
         ],
     ));
