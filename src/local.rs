@@ -113,9 +113,14 @@ fn run_one(exe: &Path, plan: &Plan, entry: &Entry, logged: bool, threads: usize)
     if matches!(status.code(), Some(130 | 143)) || matches!(status.signal(), Some(2 | 15)) {
         return Ended::Stopped;
     }
-    // The task records its own errors; a crash (a signal, the memory limit) is recorded here.
+    // The task records its own errors; a crash (a signal, the memory limit) is recorded here,
+    // but not in the folder of a run that holds the task (this one was refused).
     if let task::TaskState::Failed(why) = task::state(plan, entry) {
         return Ended::Failed(why);
+    }
+    let dir = plan.task_dir(entry);
+    if let Some(task::Holder::Live(who)) = task::Running::probe(&dir) {
+        return Ended::Failed(format!("refused: the task is running already ({who})"));
     }
     let why = format!("exited with {status}");
     let _ = task::mark_failed(plan, entry, &why);

@@ -3,6 +3,8 @@
 
 use std::time::Instant;
 
+use anyhow::Context;
+
 use shearband::bed::BedOrigin;
 use shearband::output::run::{Finished, RunOutputs};
 use shearband::session::Session;
@@ -17,7 +19,10 @@ pub fn run(args: &RunArgs) -> anyhow::Result<()> {
         return run_task(dir, args.task);
     }
     let (session, outputs) = open_session(args, true)?;
-    shear(session, &outputs)
+    if let Some(stop) = shear(session, &outputs)? {
+        stop.exit();
+    }
+    Ok(())
 }
 
 /// `shearband run --plan DIR [--task N]`: one task of a plan, in its own folder.
@@ -26,8 +31,11 @@ fn run_task(dir: &std::path::Path, task: Option<usize>) -> anyhow::Result<()> {
     let plan = shearband::plan::Plan::load(dir)?;
     let entry = plan.entry(task::index(task)?)?.clone();
     let label = format!("task {} ({})", entry.task, entry.name);
+    let folder = plan.task_dir(&entry);
+    std::fs::create_dir_all(&folder).with_context(|| format!("creating {}", folder.display()))?;
+    // Taken before the state is read, so that a run finishing meanwhile is not run again.
+    let running = task::Running::start(&folder)?;
     if task::state(&plan, &entry) == TaskState::Finished {
-        let folder = plan.task_dir(&entry);
         eprintln!("{label} has finished: {} (not run again)", folder.display());
         return Ok(());
     }
@@ -54,13 +62,17 @@ fn run_task(dir: &std::path::Path, task: Option<usize>) -> anyhow::Result<()> {
     if let Err(e) = &outcome {
         let _ = task::mark_failed(&plan, &entry, &format!("{e:#}"));
     }
-    outcome
+    drop(running);
+    if let Some(stop) = outcome? {
+        stop.exit();
+    }
+    Ok(())
 }
 
 /// Shears a session to its duration and writes its outputs. The first Ctrl-C or SIGTERM
-/// finishes the step, flushes the recording, writes the checkpoint and exits with 128 +
-/// the signal (130, 143).
-fn shear(session: Session, out: &RunOutputs) -> anyhow::Result<()> {
+/// finishes the step, flushes the recording and writes the checkpoint; the stop is
+/// returned, for the caller to exit with 128 + the signal (130, 143) once it has cleaned up.
+fn shear(session: Session, out: &RunOutputs) -> anyhow::Result<Option<Stop>> {
     let stop = Stop::on_signals()?;
     let mut session = session
         .with_checkpoints(out.checkpoint.clone())
@@ -78,7 +90,7 @@ fn shear(session: Session, out: &RunOutputs) -> anyhow::Result<()> {
             eprintln!("stopped within a list rebuild of the end: the run is complete");
         } else {
             interrupted(session, out, stopped_at)?;
-            stop.exit();
+            return Ok(Some(stop));
         }
     }
     let finished = out.write(session)?;
@@ -104,7 +116,7 @@ fn shear(session: Session, out: &RunOutputs) -> anyhow::Result<()> {
     );
     say_files(&finished, out);
     serve_until_stopped(&stop);
-    Ok(())
+    Ok(None)
 }
 
 /// Waits for Ctrl-C (or SIGTERM) while a web viewer still serves the finished run.

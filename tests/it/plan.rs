@@ -227,6 +227,12 @@ fn a_task_stopped_by_sigterm_resumes_bit_for_bit_and_is_not_run_again() {
         assert!(t0.elapsed() < Duration::from_secs(120), "no checkpoint");
         std::thread::sleep(Duration::from_millis(20));
     }
+    // While it runs, it holds its task's lock file, which names it.
+    let running = std::fs::read_to_string(folder.join("running.lock")).unwrap();
+    assert!(
+        running.starts_with(&format!("pid {} on ", child.id())),
+        "{running}"
+    );
     for _ in 0..2 {
         let kill = Command::new("kill")
             .args(["-TERM", &child.id().to_string()])
@@ -244,6 +250,10 @@ fn a_task_stopped_by_sigterm_resumes_bit_for_bit_and_is_not_run_again() {
     );
     let stopped = shearband::snapshot::Snapshot::load(&folder.join("run.ckpt")).unwrap();
     assert!(stopped.time < 0.3, "stopped mid-run");
+    assert!(
+        !folder.join("running.lock").exists(),
+        "a run stopped by a signal removes its lock file"
+    );
     let progress = ok(shearband(&dir, &["collect", "study"]));
     assert!(
         stderr(&progress).contains(&format!(
