@@ -2,6 +2,8 @@
 //! and seeds (the tasks of a plan), grouped by kc and Ω (mean ± standard deviation over the
 //! seeds) and tabulated against Table I, as Markdown and as CSV.
 
+use std::cmp::Ordering;
+
 use crate::figures::{KcRuns, LevelPoint, LevelSeries, SweepPoint};
 use crate::measure::analysis::{Estimate, Results, format_pm};
 use crate::trade::{Measured, table_one};
@@ -229,8 +231,8 @@ pub fn alpha_f0_series(groups: &[Group]) -> Vec<LevelSeries> {
         .collect()
 }
 
-/// Groups measured runs by kc and Ω (None where the sweep has one Ω), in the order in which
-/// each (kc, Ω) first appears.
+/// Groups measured runs by kc and Ω (None where the sweep has one Ω), in Table I's order
+/// (kc, then Ω) whatever order the plans' tasks finished in.
 pub fn group_runs(runs: Vec<(f64, Option<f64>, Measured)>) -> Vec<Group> {
     let mut groups: Vec<Group> = Vec::new();
     for (kc, omega, m) in runs {
@@ -243,6 +245,9 @@ pub fn group_runs(runs: Vec<(f64, Option<f64>, Measured)>) -> Vec<Group> {
             }),
         }
     }
+    groups.sort_by(|a, b| {
+        (a.kc.total_cmp(&b.kc)).then(a.omega.partial_cmp(&b.omega).unwrap_or(Ordering::Equal))
+    });
     groups
 }
 
@@ -386,6 +391,30 @@ mod tests {
             },
             windows: Vec::new(),
         }
+    }
+
+    #[test]
+    fn groups_come_in_the_order_of_kc_then_omega() {
+        let groups = group_runs(vec![
+            (100.0, None, run(100.0, 0.01, 2.9)),
+            (0.0, None, run(0.0, 0.01, 0.0)),
+            (10.0, Some(0.02), run(10.0, 0.02, 0.3)),
+            (10.0, Some(0.01), run(10.0, 0.01, 0.3)),
+            (0.0, None, run(0.0, 0.01, 0.0)),
+        ]);
+        let order: Vec<(f64, Option<f64>, usize)> = groups
+            .iter()
+            .map(|g| (g.kc, g.omega, g.runs.len()))
+            .collect();
+        assert_eq!(
+            order,
+            [
+                (0.0, None, 2),
+                (10.0, Some(0.01), 1),
+                (10.0, Some(0.02), 1),
+                (100.0, None, 1)
+            ]
+        );
     }
 
     #[test]
