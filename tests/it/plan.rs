@@ -263,6 +263,15 @@ fn a_task_stopped_by_sigterm_resumes_bit_for_bit_and_is_not_run_again() {
         "{}",
         stderr(&progress)
     );
+    // A run killed outright leaves its lock file, unlocked: collect says so, and the next
+    // run takes the file over.
+    std::fs::write(folder.join("running.lock"), "pid 1 on elsewhere").unwrap();
+    let progress = ok(shearband(&dir, &["collect", "study"]));
+    assert!(
+        stderr(&progress).contains("its run ended without stopping cleanly"),
+        "{}",
+        stderr(&progress)
+    );
 
     // Run again (one thread from SLURM_CPUS_PER_TASK): it resumes and ends in the state of
     // the uninterrupted run.
@@ -282,6 +291,10 @@ fn a_task_stopped_by_sigterm_resumes_bit_for_bit_and_is_not_run_again() {
         "{log}"
     );
     assert_eq!(last_hash(&log), reference, "{log}");
+    assert!(
+        !folder.join("running.lock").exists(),
+        "a finished run removes it"
+    );
     // Its windows span the interruption: every checkpoint of both sittings was kept, so
     // the 0.15 s average is cut every 0.005 s, and the pieces hold all its snapshots.
     let results =
