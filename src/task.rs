@@ -54,21 +54,18 @@ pub fn state(plan: &Plan, entry: &Entry) -> TaskState {
     let run = Running::probe(&dir);
     let checkpoint = dir.join(CHECKPOINT);
     if checkpoint.is_file() {
-        return TaskState::Unfinished(match (Snapshot::load(&checkpoint), run) {
-            (Ok(s), Some(Holder::Live(who))) => format!(
-                "running ({who}), its checkpoint at t = {:.4} s of {} s",
-                s.time, entry.duration
+        let snap = match Snapshot::load(&checkpoint) {
+            Ok(s) => s,
+            Err(e) => return TaskState::Unfinished(format!("its checkpoint is unreadable: {e}")),
+        };
+        let at = format!("t = {:.4} s of {} s", snap.time, entry.duration);
+        return TaskState::Unfinished(match run {
+            Some(Holder::Live(who)) => format!("running ({who}), its checkpoint at {at}"),
+            Some(Holder::Gone) => format!(
+                "interrupted at {at} (checkpoint {CHECKPOINT}; its run ended without stopping \
+                 cleanly, so it may have gone on past it)"
             ),
-            (Ok(s), Some(Holder::Gone)) => format!(
-                "interrupted at t = {:.4} s of {} s (checkpoint {CHECKPOINT}; its run ended \
-                 without stopping cleanly, so it may have gone on past it)",
-                s.time, entry.duration
-            ),
-            (Ok(s), None) => format!(
-                "interrupted at t = {:.4} s of {} s (checkpoint {CHECKPOINT})",
-                s.time, entry.duration
-            ),
-            (Err(e), _) => format!("its checkpoint is unreadable: {e}"),
+            None => format!("interrupted at {at} (checkpoint {CHECKPOINT})"),
         });
     }
     TaskState::Unfinished(match run {
