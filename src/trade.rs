@@ -281,7 +281,8 @@ pub struct PaperRow {
     pub gamma: Option<f64>,
 }
 
-/// The nine kc values of the paper's Table I [N/m]: [`table_one`] has a row for each.
+/// The paper's nine kc values [N/m]: the eight of Table I and [`FIG4_KC`] of Fig. 4;
+/// [`table_one`] has a row for each.
 pub const TABLE_ONE_KC: [f64; 9] = [0.0, 5.0, 10.0, 25.0, 33.0, 50.0, 75.0, 100.0, 200.0];
 
 /// The one kc of [`TABLE_ONE_KC`] that Table I has no row for [N/m]: the paper's Fig. 4
