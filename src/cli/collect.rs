@@ -9,8 +9,9 @@ use shearband::plan::Plan;
 
 #[derive(clap::Args)]
 pub struct CollectArgs {
-    /// The plan's folder; several plans of the same setting (e.g. more seeds added as a
-    /// second plan) are tabulated together, the first plan's folder and command leading.
+    /// The plan's folder; several plans are tabulated together (more seeds added as a
+    /// second plan, or another setting, which gets its own section), the first plan's
+    /// folder and command leading.
     #[arg(required = true)]
     dirs: Vec<PathBuf>,
     /// Folder of the table, CSV and plots (default: the first plan's folder).
