@@ -9,9 +9,9 @@ use shearband::plan::Plan;
 
 #[derive(clap::Args)]
 pub struct CollectArgs {
-    /// The plan's folder; several plans are tabulated together (more seeds added as a
-    /// second plan, or another setting, which gets its own section), the first plan's
-    /// folder and command leading.
+    /// The plan's folder; several plans are reported together (more seeds added as a
+    /// second plan, or another setting, which gets its own tables, figures and section),
+    /// the first plan's folder and command leading.
     #[arg(required = true)]
     dirs: Vec<PathBuf>,
     /// Folder of the table, CSV and plots (default: the first plan's folder).
@@ -28,7 +28,7 @@ pub fn collect(a: CollectArgs) -> anyhow::Result<()> {
     let dirs = &a.dirs;
     let mut lead = Plan::load(&dirs[0])?;
     let mut collected = shearband::collect::read(&lead);
-    // Further plans of the same setting join the first one's table.
+    // Further plans join the first one's report, each setting in its own tables.
     for dir in &dirs[1..] {
         let other = Plan::load(dir)?;
         let c = shearband::collect::read(&other);
