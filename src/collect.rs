@@ -17,6 +17,9 @@ pub struct Collected {
     pub unfinished: Vec<Missing>,
     /// With their error.
     pub failed: Vec<Missing>,
+    /// The command of each plan read, once per setting its tasks belong to: a setting's
+    /// table names the commands that planned it.
+    pub commands: Vec<(Setting, String)>,
 }
 
 /// A task that is not in the tables, with its plan's folder: tasks of several plans are
@@ -34,15 +37,20 @@ pub fn read(plan: &Plan) -> Collected {
         finished: Vec::new(),
         unfinished: Vec::new(),
         failed: Vec::new(),
+        commands: Vec::new(),
     };
     for e in &plan.runs {
+        let command = (e.setting(), plan.command.clone());
+        if !c.commands.contains(&command) {
+            c.commands.push(command);
+        }
         let missing = |why| Missing {
             entry: e.clone(),
             plan: plan.dir.clone(),
             why,
         };
         match task::state(plan, e) {
-            TaskState::Finished => match load_measured(&plan.setting(e), &plan.task_dir(e)) {
+            TaskState::Finished => match load_measured(&e.setting(), &plan.task_dir(e)) {
                 Ok(m) => c.finished.push((e.clone(), m)),
                 Err(err) => c.failed.push(missing(format!("{err:#}"))),
             },
@@ -54,9 +62,30 @@ pub fn read(plan: &Plan) -> Collected {
 }
 
 impl Collected {
+    /// Adds the tasks of a further plan, collected into the same report.
+    pub fn extend(&mut self, other: Collected) {
+        self.finished.extend(other.finished);
+        self.unfinished.extend(other.unfinished);
+        self.failed.extend(other.failed);
+        for command in other.commands {
+            if !self.commands.contains(&command) {
+                self.commands.push(command);
+            }
+        }
+    }
+
     /// One line per task that is not in the tables, naming it as `run --plan DIR --task N`
     /// does.
     pub fn missing(&self) -> Vec<String> {
+        self.missing_where(|_| true)
+    }
+
+    /// [`Self::missing`] for the tasks of one setting.
+    pub fn missing_in(&self, setting: &Setting) -> Vec<String> {
+        self.missing_where(|m| m.entry.setting() == *setting)
+    }
+
+    fn missing_where(&self, keep: impl Fn(&Missing) -> bool) -> Vec<String> {
         let line = |m: &Missing, what: &str| {
             format!(
                 "task {} of {} ({}): {what}{}",
@@ -68,9 +97,26 @@ impl Collected {
         };
         self.failed
             .iter()
+            .filter(|t| keep(t))
             .map(|t| line(t, "failed: "))
-            .chain(self.unfinished.iter().map(|t| line(t, "")))
+            .chain(
+                self.unfinished
+                    .iter()
+                    .filter(|t| keep(t))
+                    .map(|t| line(t, "")),
+            )
             .collect()
+    }
+
+    /// The commands that planned a setting's tasks, in the order the plans were read.
+    fn commands_of(&self, setting: &Setting) -> String {
+        let of: Vec<&str> = self
+            .commands
+            .iter()
+            .filter(|(s, _)| s == setting)
+            .map(|(_, c)| c.as_str())
+            .collect();
+        of.join("; ")
     }
 }
 
@@ -97,7 +143,7 @@ pub fn write(
     type Runs = Vec<(f64, Option<f64>, Measured)>;
     let mut settings: Vec<(Setting, Runs)> = Vec::new();
     for (e, m) in &collected.finished {
-        let s = plan.setting(e);
+        let s = e.setting();
         let omega = several_omega.then_some(e.omega);
         match settings.iter_mut().find(|(t, _)| *t == s) {
             Some((_, runs)) => runs.push((e.kc, omega, m.clone())),
@@ -115,14 +161,15 @@ pub fn write(
         let groups = sweep::group_runs(runs);
         let stem = format!("sweep-{}", setting.slug());
         let mut figures = Vec::new();
-        let mut table = sweep::markdown(&groups, &plan.command);
-        if !missing.is_empty() {
+        let mut table = sweep::markdown(&groups, &collected.commands_of(&setting));
+        let missing_here = collected.missing_in(&setting);
+        if !missing_here.is_empty() {
+            let tasks = plan.runs.iter().filter(|e| e.setting() == setting).count();
             table += &format!(
-                "\nNot in the table ({} of {} tasks):\n\n",
-                missing.len(),
-                plan.runs.len()
+                "\nNot in the table ({} of {tasks} tasks):\n\n",
+                missing_here.len()
             );
-            for m in &missing {
+            for m in &missing_here {
                 table += &format!("- {m}\n");
             }
         }

@@ -93,6 +93,20 @@ pub struct Study {
 }
 
 impl Entry {
+    /// The setting the entry belongs to (preset and overrides: what is the same across the
+    /// kc, Ω and seeds of a table).
+    pub fn setting(&self) -> Setting {
+        let spec = std::iter::once(self.preset.clone())
+            .chain(self.overrides.iter().cloned())
+            .collect::<Vec<_>>()
+            .join(":");
+        Setting {
+            spec,
+            preset: self.preset.clone(),
+            overrides: self.overrides.clone(),
+        }
+    }
+
     /// The parameters this entry runs with, from the preset file at `preset`, validated.
     pub fn params_from(&self, preset: &Path) -> Result<Params, PlanError> {
         let refuse = |message: String| PlanError::Entry {
@@ -316,21 +330,6 @@ impl Plan {
         self.dir
             .join("beds")
             .join(cached.file_name().expect("a bed file name"))
-    }
-
-    /// The setting an entry belongs to (preset and overrides: what is the same across the
-    /// kc, Ω and seeds of a table).
-    pub fn setting(&self, entry: &Entry) -> Setting {
-        let preset = entry.preset.clone();
-        let spec = std::iter::once(preset.clone())
-            .chain(entry.overrides.iter().cloned())
-            .collect::<Vec<_>>()
-            .join(":");
-        Setting {
-            spec,
-            preset,
-            overrides: entry.overrides.clone(),
-        }
     }
 }
 

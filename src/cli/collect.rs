@@ -31,10 +31,7 @@ pub fn collect(a: CollectArgs) -> anyhow::Result<()> {
     // Further plans join the first one's report, each setting in its own tables.
     for dir in &dirs[1..] {
         let other = Plan::load(dir)?;
-        let c = shearband::collect::read(&other);
-        collected.finished.extend(c.finished);
-        collected.unfinished.extend(c.unfinished);
-        collected.failed.extend(c.failed);
+        collected.extend(shearband::collect::read(&other));
         lead.command = format!("{}; {}", lead.command, other.command);
         lead.runs.extend(other.runs);
     }

@@ -593,7 +593,7 @@ fn sweep_runs_tasks_side_by_side_on_one_bed_and_keeps_them_only_with_reuse() {
 }
 
 #[test]
-fn collect_joins_plans_of_one_setting_into_one_table() {
+fn collect_joins_plans_of_one_setting_into_one_table_and_keeps_settings_apart() {
     // A study extended by a second plan with another seed: both seeds in one row.
     let dir = scene::scratch("collect-join");
     let preset = scene::write_preset(&scene::tiny_params(), &dir);
@@ -607,15 +607,48 @@ fn collect_joins_plans_of_one_setting_into_one_table() {
         ));
         ok(shearband(&dir, &["run", "--plan", out, "--task", "0"]));
     }
+    // A third plan of another setting gets its own table, which names only its own
+    // command and its own missing task.
+    ok(shearband(
+        &dir,
+        &[
+            "plan",
+            "--preset",
+            p,
+            "--kc",
+            "0,50",
+            "--seeds",
+            "1",
+            "--set",
+            "prepare.glue_coverage=0.5",
+            "--out",
+            "sparse",
+        ],
+    ));
+    ok(shearband(&dir, &["run", "--plan", "sparse", "--task", "0"]));
     let out = ok(shearband(
         &dir,
-        &["collect", "first", "second", "--report", "both"],
+        &["collect", "first", "second", "sparse", "--report", "both"],
     ));
     let table = std::fs::read_to_string(dir.join("both/sweep-tiny.md")).unwrap();
     assert!(table.contains("| 0 | 2 | 0.00 |"), "{table}");
     assert!(
         table.contains("--seeds 1") && table.contains("--seeds 2"),
         "{table}"
+    );
+    assert!(!table.contains("glue_coverage"), "{table}");
+    assert!(table.contains("Not in the table (2 of 4 tasks)"), "{table}");
+    let sparse = std::fs::read_to_string(dir.join("both/sweep-tiny_glue_coverage-0.5.md")).unwrap();
+    assert!(sparse.contains("| 0 | 1 | 0.00 |"), "{sparse}");
+    assert!(
+        sparse.contains("--set prepare.glue_coverage=0.5") && !sparse.contains("--seeds 2"),
+        "{sparse}"
+    );
+    assert!(
+        sparse.contains("Not in the table (1 of 2 tasks)")
+            && sparse.contains("task 1 of sparse (kc50-seed1): not started")
+            && !sparse.contains("task 1 of first"),
+        "{sparse}"
     );
     // Each plan numbers its tasks from 0: a task not yet run is named with its plan.
     for line in [
