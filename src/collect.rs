@@ -1,4 +1,4 @@
-//! `shearband collect`: the finished tasks of a plan read back and grouped by setting, kc
+//! `shearband collect`: the finished tasks of one or more plans read back and grouped by setting, kc
 //! and Ω (the seeds of a group give mean ± standard deviation), and each setting's report
 //! written through `sweep.rs`: the table against Table I, its CSV, the Fig. 6 and Fig. 16
 //! plots. Unfinished and failed tasks are listed beside it.
@@ -10,7 +10,7 @@ use crate::sweep;
 use crate::task::{self, TaskState};
 use crate::trade::{Measured, Setting, load_measured};
 
-/// The tasks of a plan by state.
+/// The tasks of one or more plans by state, with each plan's command per setting.
 pub struct Collected {
     pub finished: Vec<(Entry, Measured)>,
     /// With what their folder says (not started, interrupted at ...).

@@ -10,8 +10,9 @@ use shearband::plan::Plan;
 #[derive(clap::Args)]
 pub struct CollectArgs {
     /// The plan's folder; several plans are reported together (more seeds added as a
-    /// second plan, or another setting, which gets its own tables, figures and section),
-    /// the first plan's folder and command leading.
+    /// second plan, or another setting, which gets its own tables, figures and section,
+    /// naming the commands that planned it and its own missing tasks), the first plan's
+    /// folder leading.
     #[arg(required = true)]
     dirs: Vec<PathBuf>,
     /// Folder of the table, CSV and plots (default: the first plan's folder).

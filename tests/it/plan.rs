@@ -628,8 +628,28 @@ fn collect_joins_plans_of_one_setting_into_one_table_and_keeps_settings_apart() 
     ok(shearband(&dir, &["run", "--plan", "sparse", "--task", "0"]));
     let out = ok(shearband(
         &dir,
-        &["collect", "first", "second", "sparse", "--report", "both"],
+        &[
+            "collect",
+            "first",
+            "second",
+            "sparse",
+            "--report",
+            "both",
+            "--table1",
+            "both/table1.md",
+        ],
     ));
+    // The validation report of all three still names every command and missing task.
+    let report = std::fs::read_to_string(dir.join("both/table1.md")).unwrap();
+    for part in [
+        "--out first",
+        "--out second",
+        "--out sparse",
+        "task 1 of first (kc100-seed1): not started",
+        "task 1 of sparse (kc50-seed1): not started",
+    ] {
+        assert!(report.contains(part), "{part} in {report}");
+    }
     let table = std::fs::read_to_string(dir.join("both/sweep-tiny.md")).unwrap();
     assert!(table.contains("| 0 | 2 | 0.00 |"), "{table}");
     assert!(
@@ -641,7 +661,9 @@ fn collect_joins_plans_of_one_setting_into_one_table_and_keeps_settings_apart() 
     let sparse = std::fs::read_to_string(dir.join("both/sweep-tiny_glue_coverage-0.5.md")).unwrap();
     assert!(sparse.contains("| 0 | 1 | 0.00 |"), "{sparse}");
     assert!(
-        sparse.contains("--set prepare.glue_coverage=0.5") && !sparse.contains("--seeds 2"),
+        sparse.contains("--set prepare.glue_coverage=0.5")
+            && !sparse.contains("--out first")
+            && !sparse.contains("--out second"),
         "{sparse}"
     );
     assert!(
