@@ -1,7 +1,7 @@
-//! `shearband collect`: the finished tasks of one or more plans read back and grouped by setting, kc
-//! and Ω (the seeds of a group give mean ± standard deviation), and each setting's report
-//! written through `sweep.rs`: the table against Table I, its CSV, the Fig. 6 and Fig. 16
-//! plots. Unfinished and failed tasks are listed beside it.
+//! `shearband collect`: the finished tasks of one or more plans read back and grouped by
+//! setting, kc and Ω (the seeds of a group give mean ± standard deviation), and each
+//! setting's report written through `sweep.rs`: the table against Table I, its CSV, the
+//! Fig. 6 and Fig. 16 plots. Unfinished and failed tasks are listed beside it.
 
 use std::path::{Path, PathBuf};
 
