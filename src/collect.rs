@@ -40,10 +40,7 @@ pub fn read(plan: &Plan) -> Collected {
         commands: Vec::new(),
     };
     for e in &plan.runs {
-        let command = (e.setting(), plan.command.clone());
-        if !c.commands.contains(&command) {
-            c.commands.push(command);
-        }
+        c.add_command(e.setting(), &plan.command);
         let missing = |why| Missing {
             entry: e.clone(),
             plan: plan.dir.clone(),
@@ -67,10 +64,18 @@ impl Collected {
         self.finished.extend(other.finished);
         self.unfinished.extend(other.unfinished);
         self.failed.extend(other.failed);
-        for command in other.commands {
-            if !self.commands.contains(&command) {
-                self.commands.push(command);
-            }
+        for (setting, command) in other.commands {
+            self.add_command(setting, &command);
+        }
+    }
+
+    fn add_command(&mut self, setting: Setting, command: &str) {
+        if !self
+            .commands
+            .iter()
+            .any(|(s, c)| *s == setting && c == command)
+        {
+            self.commands.push((setting, command.to_string()));
         }
     }
 
@@ -108,14 +113,15 @@ impl Collected {
             .collect()
     }
 
-    /// The commands that planned a setting's tasks, in the order the plans were read.
-    fn commands_of(&self, setting: &Setting) -> String {
-        let of: Vec<&str> = self
-            .commands
-            .iter()
-            .filter(|(s, _)| s == setting)
-            .map(|(_, c)| c.as_str())
-            .collect();
+    /// The commands that planned a setting's tasks (every plan's, for None), in the order
+    /// the plans were read.
+    fn commands_of(&self, setting: Option<&Setting>) -> String {
+        let mut of: Vec<&str> = Vec::new();
+        for (s, c) in &self.commands {
+            if setting.is_none_or(|t| t == s) && !of.contains(&c.as_str()) {
+                of.push(c);
+            }
+        }
         of.join("; ")
     }
 }
@@ -156,12 +162,12 @@ pub fn write(
         tables: Vec::new(),
     };
     let missing = collected.missing();
-    let mut validation = crate::table_one::preamble(&plan.command);
+    let mut validation = crate::table_one::preamble(&collected.commands_of(None));
     for (setting, runs) in settings {
         let groups = sweep::group_runs(runs);
         let stem = format!("sweep-{}", setting.slug());
         let mut figures = Vec::new();
-        let mut table = sweep::markdown(&groups, &collected.commands_of(&setting));
+        let mut table = sweep::markdown(&groups, &collected.commands_of(Some(&setting)));
         let missing_here = collected.missing_in(&setting);
         if !missing_here.is_empty() {
             let tasks = plan.runs.iter().filter(|e| e.setting() == setting).count();

@@ -33,7 +33,6 @@ pub fn collect(a: CollectArgs) -> anyhow::Result<()> {
     for dir in &dirs[1..] {
         let other = Plan::load(dir)?;
         collected.extend(shearband::collect::read(&other));
-        lead.command = format!("{}; {}", lead.command, other.command);
         lead.runs.extend(other.runs);
     }
     collect_plan(
