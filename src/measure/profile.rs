@@ -34,7 +34,8 @@ pub struct SurfaceProfile {
 /// (`measure/analysis.rs`).
 pub const MIN_SAMPLES: f64 = 3.0;
 
-/// A time-averaged profile: bin centres r \[m\], ω/Ω, its standard error, sample counts.
+/// A time-averaged profile: bin centres r \[m\], ω/Ω, its error (the spread pooled over
+/// the bins, over the root of the bin's count), sample counts.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Profile {
     pub r: Vec<f64>,
@@ -123,16 +124,20 @@ impl SurfaceProfile {
     }
 
     /// The window average. Bins with fewer than [`MIN_SAMPLES`] samples are left out: a
-    /// bin that the surface layer barely reaches holds one or two particles, whose spread
-    /// says nothing of the bin's error, and a bin weighted by an error it does not have
-    /// pulls the eq. (5) fit off the band.
+    /// bin that the surface layer barely reaches holds one or two particles, which say
+    /// little of the bin's mean.
+    ///
+    /// A bin's error is the spread pooled over the kept bins, over the root of its count:
+    /// the fit of eq. (5) weights every sample alike. A bin's own spread would not do: one
+    /// slow particle seen in a few snapshots has almost none, and its bin would outweigh
+    /// its neighbours by orders of magnitude and pull the fit off the band.
     pub fn profile(&self) -> Profile {
         let Some(first) = self.snapshots.front() else {
             return Profile::default();
         };
-        let n = first.count.len();
         let mut out = Profile::default();
-        for b in 0..n {
+        let (mut squares, mut freedom) = (0.0, 0.0);
+        for b in 0..first.count.len() {
             let (mut sw, mut sw2, mut c) = (0.0, 0.0, 0.0);
             for s in &self.snapshots {
                 sw += s.omega[b];
@@ -143,14 +148,15 @@ impl SurfaceProfile {
                 continue;
             }
             let mean = sw / c;
-            // The spread about the mean over c samples: the standard error is √(s²/c) with
-            // the sample variance s² = var·c/(c − 1).
-            let var = (sw2 / c - mean * mean).max(0.0);
+            squares += (sw2 - c * mean * mean).max(0.0);
+            freedom += c - 1.0;
             out.r.push(self.r_min + (b as f64 + 0.5) * self.bin_width);
             out.omega.push(mean);
-            out.error.push((var / (c - 1.0)).sqrt().max(1e-4));
             out.count.push(c);
         }
+        // The floor keeps a rigidly turning bed (no spread at all) fittable.
+        let spread = (squares / freedom.max(1.0)).sqrt().max(1e-4);
+        out.error = out.count.iter().map(|c| spread / c.sqrt()).collect();
         out
     }
 }
@@ -158,15 +164,24 @@ impl SurfaceProfile {
 impl Profile {
     /// Fits eq. (5); None if the fit fails or the band lies outside the profile.
     pub fn fit(&self) -> Option<BandFit> {
-        let Fit { params, errors, .. } = fit_erf_profile(&self.r, &self.omega, Some(&self.error))?;
+        let Fit {
+            params,
+            errors,
+            chi2,
+            dof,
+        } = fit_erf_profile(&self.r, &self.omega, Some(&self.error))?;
+        // Successive snapshots see the same particles, so the bins' means scatter more
+        // than their counts allow: where they miss the fit by more, the errors grow by
+        // √(χ²/dof).
+        let scale = (chi2 / dof as f64).max(1.0).sqrt();
         let (lo, hi) = (*self.r.first()?, *self.r.last()?);
         let band = BandFit {
             a1: params[0],
             a2: params[1],
             rc: params[2],
             width: params[3],
-            rc_error: errors[2],
-            width_error: errors[3],
+            rc_error: errors[2] * scale,
+            width_error: errors[3] * scale,
         };
         (band.rc > lo && band.rc < hi && band.width < hi - lo).then_some(band)
     }
@@ -235,12 +250,55 @@ mod tests {
     }
 
     #[test]
-    fn a_bins_error_is_the_standard_error_of_its_samples() {
-        let p = window(|_| 5.0).profile();
+    fn a_few_samples_of_one_slow_particle_leave_the_fit_alone() {
+        // One particle turning backwards next to the inner wall, seen in three snapshots
+        // with the same ω: no spread of its own, but the pooled spread's weight.
+        let mut w = window(|k| if k < 3 { 0.0 } else { 100.0 });
+        let s = &mut w.snapshots[0];
+        (s.omega[3], s.omega2[3], s.count[3]) = (-3.0 * 0.68, 3.0 * 0.68 * 0.68, 3.0);
+        let p = w.profile();
+        assert_eq!(p.r.len(), 43 - 3);
+        let fit = p.fit().expect("the band is inside the profile");
+        assert!((fit.rc - 0.065).abs() < 2e-4, "Rc = {}", fit.rc);
+        assert!((fit.width - 0.020).abs() < 2e-4, "W = {}", fit.width);
+    }
+
+    #[test]
+    fn a_bins_error_is_the_pooled_spread_over_the_root_of_its_count() {
+        // Spread 0.1 in every bin, 5 or 20 samples: pooled s² = Σ c·0.01 / Σ (c − 1).
+        let count = |k: usize| if k.is_multiple_of(2) { 5.0 } else { 20.0 };
+        let p = window(count).profile();
         assert_eq!(p.error.len(), 43);
-        // Spread 0.1 over 5 samples: s² = 0.01·5/4, standard error √(s²/5) = 0.05.
-        for e in &p.error {
-            assert!((e - 0.05).abs() < 1e-9, "{e}");
+        let (n5, n20) = (22.0, 21.0);
+        let s2 = (n5 * 5.0 + n20 * 20.0) * 0.01 / (n5 * 4.0 + n20 * 19.0);
+        for (k, e) in p.error.iter().enumerate() {
+            let want = (s2 / count(k)).sqrt();
+            assert!((e - want).abs() < 1e-12, "bin {k}: {e} against {want}");
+        }
+    }
+
+    #[test]
+    fn a_fit_that_misses_its_bins_carries_the_errors_of_their_scatter() {
+        // Equal counts and means scattered ±0.02 about the band, 0.1/√100 = 0.01 each:
+        // χ²/dof ≈ 4, and the errors are those of the unweighted fit, which takes its
+        // scale from the residuals.
+        let mut w = window(|_| 100.0);
+        let s = &mut w.snapshots[0];
+        for k in 0..43usize {
+            let d = if k.is_multiple_of(2) { 0.02 } else { -0.02 };
+            let mean = s.omega[k] / 100.0 + d;
+            (s.omega[k], s.omega2[k]) = (100.0 * mean, 100.0 * (mean * mean + 0.01));
+        }
+        let p = w.profile();
+        let band = p.fit().expect("the band is inside the profile");
+        let plain = fit_erf_profile(&p.r, &p.omega, None).expect("fit converges");
+        // The bins miss the fit by twice their errors: χ²/dof of the weighted fit ≈ 4.
+        assert!(plain.chi2 / plain.dof as f64 / 0.01f64.powi(2) > 3.0);
+        for (got, want) in [
+            (band.rc_error, plain.errors[2]),
+            (band.width_error, plain.errors[3]),
+        ] {
+            assert!((got / want - 1.0).abs() < 1e-6, "{got} against {want}");
         }
     }
 }
