@@ -3,7 +3,7 @@
 //!
 //! Binning: radial bins one mean diameter wide between Ri and Ro, over the particles whose
 //! centre lies within `depth` of the free surface. Bins, not a smooth kernel: the surface
-//! profile is fitted by an erf anyway, and bins make the per-point error bars independent.
+//! profile is fitted by an erf anyway, and bins keep the samples of neighbouring points apart.
 
 use std::collections::VecDeque;
 
@@ -34,8 +34,8 @@ pub struct SurfaceProfile {
 /// (`measure/analysis.rs`).
 pub const MIN_SAMPLES: f64 = 3.0;
 
-/// A time-averaged profile: bin centres r \[m\], ω/Ω, its error (the spread pooled over
-/// the bins, over the root of the bin's count), sample counts.
+/// A time-averaged profile: bin centres r \[m\], ω/Ω, its error (the pooled sample spread
+/// divided by √count), sample counts.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Profile {
     pub r: Vec<f64>,
@@ -44,7 +44,8 @@ pub struct Profile {
     pub count: Vec<f64>,
 }
 
-/// Eq. (5) fitted to a profile: amplitudes, band centre Rc and width W (SI), with errors.
+/// Eq. (5) fitted to a profile: amplitudes, band centre Rc and width W (SI), with errors
+/// (grown by √(χ²/dof) where the bins miss the fit by more than their errors).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct BandFit {
     pub a1: f64,
@@ -127,7 +128,7 @@ impl SurfaceProfile {
     /// bin that the surface layer barely reaches holds one or two particles, which say
     /// little of the bin's mean.
     ///
-    /// A bin's error is the spread pooled over the kept bins, over the root of its count:
+    /// A bin's error is the sample spread pooled over the kept bins, divided by √count:
     /// the fit of eq. (5) weights every sample alike. A bin's own spread would not do: one
     /// slow particle seen in a few snapshots has almost none, and its bin would outweigh
     /// its neighbours by orders of magnitude and pull the fit off the band.
@@ -293,12 +294,23 @@ mod tests {
         let band = p.fit().expect("the band is inside the profile");
         let plain = fit_erf_profile(&p.r, &p.omega, None).expect("fit converges");
         // The bins miss the fit by twice their errors: χ²/dof of the weighted fit ≈ 4.
-        assert!(plain.chi2 / plain.dof as f64 / 0.01f64.powi(2) > 3.0);
+        assert!(plain.chi2 / plain.dof as f64 / p.error[0].powi(2) > 3.0);
         for (got, want) in [
             (band.rc_error, plain.errors[2]),
             (band.width_error, plain.errors[3]),
         ] {
             assert!((got / want - 1.0).abs() < 1e-6, "{got} against {want}");
         }
+    }
+
+    #[test]
+    fn a_fit_within_its_bins_errors_keeps_them() {
+        // Exact means: χ²/dof ≈ 0, and the errors are the weighted fit's, not shrunk.
+        let p = window(|_| 100.0).profile();
+        let band = p.fit().expect("the band is inside the profile");
+        let weighted = fit_erf_profile(&p.r, &p.omega, Some(&p.error)).expect("fit converges");
+        assert!(weighted.chi2 / (weighted.dof as f64) < 1e-6);
+        assert_eq!(band.rc_error, weighted.errors[2]);
+        assert_eq!(band.width_error, weighted.errors[3]);
     }
 }

@@ -147,6 +147,7 @@ pub fn band_rows(s: &FieldSnapshot) -> Vec<(f64, BandFit)> {
             let profile = Profile {
                 r: filled.iter().map(|b| b.r).collect(),
                 omega: filled.iter().map(|b| b.omega).collect(),
+                // The rows' fits give the band's line only: their errors are not used.
                 error: vec![1.0; filled.len()],
                 count: filled.iter().map(|b| b.samples).collect(),
             };
