@@ -40,6 +40,14 @@ const COLUMNS: [Column; 12] = [
     column("f0 middle, amplitude 1", 1.0, 2, |r| r.f0_middle_unit),
 ];
 
+impl Column {
+    /// `v` (SI) in the header's unit, rounded as printed.
+    fn printed(&self, v: f64) -> f64 {
+        let shown = format!("{:.*}", self.digits, v * self.scale);
+        shown.parse::<f64>().unwrap_or(v * self.scale)
+    }
+}
+
 /// A [`Column`] on one line, so that the table above reads as one.
 const fn column(
     name: &'static str,
@@ -169,6 +177,7 @@ pub fn markdown(points: &[Shared], figures: &[String]) -> String {
             s += "\n";
         }
     }
+    s += &against_windows(points);
     if !figures.is_empty() {
         s += "\nThe band's position and width against z/H (Fig. 7) and the statistics per \
               pressure level (Figs. 10-13), one colour per setting:\n\n";
@@ -195,17 +204,90 @@ fn cell(g: &Group, first: Option<&Group>, c: &Column) -> String {
     }
     let first = first.and_then(|f| over_seeds(&f.runs, c.pick));
     if let (Some((x, _)), Some((x0, _))) = (value, first) {
-        let printed = |v: f64| {
-            format!("{:.*}", c.digits, v * c.scale)
-                .parse::<f64>()
-                .unwrap_or(v * c.scale)
-        };
-        let delta = printed(x) - printed(x0);
+        let delta = c.printed(x) - c.printed(x0);
         // Equal printed values differ by +0, never -0.
         let delta = if delta == 0.0 { 0.0 } else { delta };
         s += &format!(" ({delta:+.*})", c.digits);
     }
     s
+}
+
+/// Each later setting's values against the span of the first setting's runs and their
+/// windows: how far one run of the first wanders while its band should stay put. The runs'
+/// own averages belong to the span because a fit to a longer average can lie beyond all
+/// its pieces' fits (eq. (9)'s tail is better sampled). A value outside the span counts as
+/// the setting's effect; one inside is not resolved by one run. Values are compared as
+/// printed. Empty where no first setting has windows.
+fn against_windows(points: &[Shared]) -> String {
+    let mut lines = String::new();
+    for p in points {
+        let (first_name, first) = p.settings[0];
+        let windows = first.runs.iter().map(|m| m.windows.len()).sum::<usize>();
+        if windows == 0 {
+            continue;
+        }
+        let span_of: Vec<&Results> = first
+            .runs
+            .iter()
+            .flat_map(|m| std::iter::once(&m.results).chain(&m.windows))
+            .collect();
+        for (name, g) in &p.settings[1..] {
+            let (mut outside, mut within) = (Vec::new(), Vec::new());
+            for c in &COLUMNS {
+                let picked = span_of
+                    .iter()
+                    .filter_map(|w| (c.pick)(w).map(|e| c.printed(e.0)));
+                let Some((lo, hi)) = picked.fold(None, |span: Option<(f64, f64)>, v| {
+                    Some(span.map_or((v, v), |(lo, hi)| (lo.min(v), hi.max(v))))
+                }) else {
+                    continue;
+                };
+                let Some((x, _)) = over_seeds(&g.runs, c.pick) else {
+                    continue;
+                };
+                let x = c.printed(x);
+                let d = c.digits;
+                let text = format!("{} {x:.d$} ({lo:.d$}–{hi:.d$}", c.name);
+                let beyond = if x < lo { x - lo } else { (x - hi).max(0.0) };
+                if beyond != 0.0 {
+                    outside.push(format!("{text}, {beyond:+.d$} beyond)"));
+                } else {
+                    within.push(text + ")");
+                }
+            }
+            let list = |v: &[String]| {
+                if v.is_empty() {
+                    "none".to_string()
+                } else {
+                    v.join(", ")
+                }
+            };
+            let count = |n: usize, what: &str| match n {
+                1 => format!("1 {what}"),
+                n => format!("{n} {what}s"),
+            };
+            lines += &format!(
+                "- kc = {}{}, `{name}` against `{first_name}`'s {} and {}: outside their \
+                 span, {}; within it, {}\n",
+                p.kc,
+                p.omega.map_or(String::new(), |w| format!(", Ω = {w}")),
+                count(first.runs.len(), "run"),
+                count(windows, "window"),
+                list(&outside),
+                list(&within),
+            );
+        }
+    }
+    if lines.is_empty() {
+        return lines;
+    }
+    "\nAgainst the first setting's runs and windows (its runs' averaging windows cut at \
+     their checkpoints; each setting's Has the band settled?): each value, then in brackets \
+     the span of the first setting's runs and their windows, over all its seeds, and how far \
+     beyond it the value lies. A value outside the span counts as the setting's effect; one \
+     inside is not resolved by one run.\n\n"
+        .to_string()
+        + &lines
 }
 
 /// Eq. (4)'s ⟨f⟩ or Bo, which results of schema 2 took with the glued floor's contacts.
@@ -280,6 +362,59 @@ mod tests {
         assert!(rows[1].contains(" 36.50 (+0.00) |"), "{}", rows[1]);
         // α, which no run has: –.
         assert!(rows[1].ends_with(" – | – | – | – |"), "{}", rows[1]);
+    }
+
+    #[test]
+    fn a_later_setting_is_judged_against_the_span_of_the_first_settings_runs_and_windows() {
+        let window = |beta: f64, height: f64| Results {
+            schema_version: 5,
+            fill_height: height,
+            mean_force_bottom: 1.6e-3,
+            beta_printed: Some((beta, 0.01)),
+            ..Default::default()
+        };
+        let mut wedge = group(0.0, &[2.9, 3.3], 0.0365, 1.6e-3, 12_007);
+        wedge.runs[0].windows = vec![window(2.8, 0.0365), window(3.0, 0.0365)];
+        wedge.runs[1].windows = vec![window(3.2, 0.0366), window(3.4, 0.0366)];
+        let ring = group(0.0, &[3.6], 0.03655, 1.65e-3, 36_021);
+        let settings = [
+            ("standard".into(), vec![wedge.clone()]),
+            ("paper".into(), vec![ring.clone()]),
+        ];
+        let s = markdown(&shared(&settings), &[]);
+        let line = s
+            .lines()
+            .find(|l| l.starts_with("- kc = 0, `paper`"))
+            .unwrap_or_else(|| panic!("{s}"));
+        // β printed beyond the windows' 2.80-3.40, ⟨f⟩ off an edge they all share; H
+        // inside; the observables no window has are left out.
+        assert_eq!(
+            line,
+            "- kc = 0, `paper` against `standard`'s 2 runs and 4 windows: outside their \
+             span, ⟨f⟩ bottom [mN] 1.650 (1.600–1.600, +0.050 beyond), β printed 3.60 \
+             (2.80–3.40, +0.20 beyond); within it, Bo 0.000 (0.000–0.000), H [mm] 36.55 \
+             (36.50–36.60)"
+        );
+        // A run's own average widens the span beyond its windows'.
+        wedge.runs[0].results.beta_printed = Some((3.7, 0.01));
+        let settings = [
+            ("standard".into(), vec![wedge]),
+            ("paper".into(), vec![ring]),
+        ];
+        let s = markdown(&shared(&settings), &[]);
+        assert!(s.contains("within it, Bo 0.000 (0.000–0.000), H [mm] 36.55 (36.50–36.60), β printed 3.60 (2.80–3.70)"), "{s}");
+        // Without windows of the first setting, no judgement.
+        let plain = [
+            (
+                "standard".into(),
+                vec![group(0.0, &[2.9], 0.0365, 1.6e-3, 12_007)],
+            ),
+            (
+                "paper".into(),
+                vec![group(0.0, &[3.6], 0.0365, 1.6e-3, 36_021)],
+            ),
+        ];
+        assert!(!markdown(&shared(&plain), &[]).contains("windows:"));
     }
 
     #[test]
