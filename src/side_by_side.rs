@@ -236,13 +236,14 @@ fn against_windows(points: &[Shared]) -> String {
             for c in &COLUMNS {
                 let picked = span_of
                     .iter()
-                    .filter_map(|w| (c.pick)(w).map(|e| c.printed(e.0)));
+                    .filter_map(|w| (c.pick)(w).map(|e| c.printed(e.0)))
+                    .filter(|v| v.is_finite());
                 let Some((lo, hi)) = picked.fold(None, |span: Option<(f64, f64)>, v| {
                     Some(span.map_or((v, v), |(lo, hi)| (lo.min(v), hi.max(v))))
                 }) else {
                     continue;
                 };
-                let Some((x, _)) = over_seeds(&g.runs, c.pick) else {
+                let Some((x, _)) = over_seeds(&g.runs, c.pick).filter(|e| e.0.is_finite()) else {
                     continue;
                 };
                 let x = c.printed(x);
@@ -270,7 +271,8 @@ fn against_windows(points: &[Shared]) -> String {
                 "- kc = {}{}, `{name}` against `{first_name}`'s {} and {}: outside their \
                  span, {}; within it, {}\n",
                 p.kc,
-                p.omega.map_or(String::new(), |w| format!(", Ω = {w}")),
+                p.omega
+                    .map_or(String::new(), |w| format!(", Ω = {w} rev/s")),
                 count(first.runs.len(), "run"),
                 count(windows, "window"),
                 list(&outside),
@@ -281,11 +283,12 @@ fn against_windows(points: &[Shared]) -> String {
     if lines.is_empty() {
         return lines;
     }
-    "\nAgainst the first setting's runs and windows (its runs' averaging windows cut at \
-     their checkpoints; each setting's Has the band settled?): each value, then in brackets \
-     the span of the first setting's runs and their windows, over all its seeds, and how far \
-     beyond it the value lies. A value outside the span counts as the setting's effect; one \
-     inside is not resolved by one run.\n\n"
+    "\nAgainst the first setting's runs and windows (the runs' averaging windows cut at \
+     their checkpoints, as in Has the band settled?): each value of the table, then in \
+     brackets the span of the first setting's runs and their windows over all its seeds (Bo \
+     and ⟨f⟩ bottom without results of schema 2), and how far beyond it the value lies. A \
+     value outside the span counts as the setting's effect; one inside is not resolved by \
+     one run.\n\n"
         .to_string()
         + &lines
 }
