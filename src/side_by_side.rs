@@ -417,7 +417,7 @@ mod tests {
                 vec![group(0.0, &[3.6], 0.0365, 1.6e-3, 36_021)],
             ),
         ];
-        assert!(!markdown(&shared(&plain), &[]).contains("windows:"));
+        assert!(!markdown(&shared(&plain), &[]).contains("Against the first setting"));
     }
 
     #[test]
