@@ -193,15 +193,7 @@ pub fn markdown(points: &[Shared], figures: &[String]) -> String {
 /// taken between the values as printed so that a reader's subtraction gives it.
 fn cell(g: &Group, first: Option<&Group>, c: &Column) -> String {
     let value = over_seeds(&g.runs, c.pick);
-    let mut s = pm(value, c.scale, c.digits);
-    let have = g
-        .runs
-        .iter()
-        .filter(|m| (c.pick)(&m.results).is_some())
-        .count();
-    if have > 0 && have < g.runs.len() {
-        s += &format!(" ({have} of {} seeds)", g.runs.len());
-    }
+    let mut s = pm(value, c.scale, c.digits) + &partial(g, c);
     let first = first.and_then(|f| over_seeds(&f.runs, c.pick));
     if let (Some((x, _)), Some((x0, _))) = (value, first) {
         let delta = c.printed(x) - c.printed(x0);
@@ -210,6 +202,20 @@ fn cell(g: &Group, first: Option<&Group>, c: &Column) -> String {
         s += &format!(" ({delta:+.*})", c.digits);
     }
     s
+}
+
+/// " (k of n seeds)" where only k of the group's n runs have the column's value, else "".
+fn partial(g: &Group, c: &Column) -> String {
+    let have = g
+        .runs
+        .iter()
+        .filter(|m| (c.pick)(&m.results).is_some())
+        .count();
+    if have > 0 && have < g.runs.len() {
+        format!(" ({have} of {} seeds)", g.runs.len())
+    } else {
+        String::new()
+    }
 }
 
 /// Each later setting's values against the span of the first setting's runs and their
@@ -248,7 +254,7 @@ fn against_windows(points: &[Shared]) -> String {
                 };
                 let x = c.printed(x);
                 let d = c.digits;
-                let text = format!("{} {x:.d$} ({lo:.d$}–{hi:.d$}", c.name);
+                let text = format!("{} {x:.d$}{} ({lo:.d$}–{hi:.d$}", c.name, partial(g, c));
                 let beyond = if x < lo { x - lo } else { (x - hi).max(0.0) };
                 if beyond != 0.0 {
                     outside.push(format!("{text}, {beyond:+.d$} beyond)"));
@@ -401,11 +407,23 @@ mod tests {
         // A run's own average widens the span beyond its windows'.
         wedge.runs[0].results.beta_printed = Some((3.7, 0.01));
         let settings = [
-            ("standard".into(), vec![wedge]),
+            ("standard".into(), vec![wedge.clone()]),
             ("paper".into(), vec![ring]),
         ];
         let s = markdown(&shared(&settings), &[]);
         assert!(s.contains("within it, Bo 0.000 (0.000–0.000), H [mm] 36.55 (36.50–36.60), β printed 3.60 (2.80–3.70)"), "{s}");
+        // A value that only some of the later setting's seeds have is marked so.
+        let mut rings = group(0.0, &[3.6, 3.6], 0.03655, 1.65e-3, 36_021);
+        rings.runs[1].results.beta_printed = None;
+        let settings = [
+            ("standard".into(), vec![wedge.clone()]),
+            ("paper".into(), vec![rings]),
+        ];
+        let s = markdown(&shared(&settings), &[]);
+        assert!(
+            s.contains("β printed 3.60 (1 of 2 seeds) (2.80–3.70)"),
+            "{s}"
+        );
         // Without windows of the first setting, no judgement.
         let plain = [
             (
