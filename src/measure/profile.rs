@@ -236,32 +236,38 @@ mod tests {
         }
     }
 
-    #[test]
-    fn a_bin_of_one_sample_far_off_the_band_leaves_the_fit_alone() {
-        // The inner bins hold 0, 0, 0 and 1 sample; the one sample turns backwards, as at
-        // the surface of a strongly cohesive bed next to the inner wall.
+    /// The window with its three innermost bins empty and the fourth holding `samples`
+    /// samples of one particle turning backwards at ω/Ω = −0.68.
+    fn slow_inner_bin(samples: f64) -> Profile {
         let mut w = window(|k| if k < 3 { 0.0 } else { 100.0 });
         let s = &mut w.snapshots[0];
-        (s.omega[3], s.omega2[3], s.count[3]) = (-0.68, 0.68 * 0.68, 1.0);
-        let p = w.profile();
-        assert_eq!(p.r.len(), 43 - 4);
+        (s.omega[3], s.omega2[3], s.count[3]) = (-0.68 * samples, 0.68 * 0.68 * samples, samples);
+        w.profile()
+    }
+
+    /// The eq. (5) fit finds the window's band: Rc = 65 mm and W = 20 mm within 0.2 mm.
+    fn assert_on_band(p: &Profile) {
         let fit = p.fit().expect("the band is inside the profile");
         assert!((fit.rc - 0.065).abs() < 2e-4, "Rc = {}", fit.rc);
         assert!((fit.width - 0.020).abs() < 2e-4, "W = {}", fit.width);
     }
 
     #[test]
+    fn a_bin_of_one_sample_far_off_the_band_leaves_the_fit_alone() {
+        // The inner bins hold 0, 0, 0 and 1 sample; the one sample turns backwards, as at
+        // the surface of a strongly cohesive bed next to the inner wall.
+        let p = slow_inner_bin(1.0);
+        assert_eq!(p.r.len(), 43 - 4);
+        assert_on_band(&p);
+    }
+
+    #[test]
     fn a_few_samples_of_one_slow_particle_leave_the_fit_alone() {
         // One particle turning backwards next to the inner wall, seen in three snapshots
         // with the same ω: no spread of its own, but the pooled spread's weight.
-        let mut w = window(|k| if k < 3 { 0.0 } else { 100.0 });
-        let s = &mut w.snapshots[0];
-        (s.omega[3], s.omega2[3], s.count[3]) = (-3.0 * 0.68, 3.0 * 0.68 * 0.68, 3.0);
-        let p = w.profile();
+        let p = slow_inner_bin(3.0);
         assert_eq!(p.r.len(), 43 - 3);
-        let fit = p.fit().expect("the band is inside the profile");
-        assert!((fit.rc - 0.065).abs() < 2e-4, "Rc = {}", fit.rc);
-        assert!((fit.width - 0.020).abs() < 2e-4, "W = {}", fit.width);
+        assert_on_band(&p);
     }
 
     #[test]
